@@ -1,0 +1,58 @@
+"""Benchmark of the UVMS model: one EE Jacobian, one forward dynamics, one RK4 plant step (1 ms).
+
+Prints median and p90 wall times over repeated calls, and what a 30 s run at 1 kHz would cost.
+Target (issue 2): an RK4 step under 200 µs, so 30 s simulated at 1 kHz costs under 6 s.
+"""
+
+import time
+
+import numpy as np
+
+from uvms_model.description import load_description
+from uvms_model.dynamics import Dynamics
+from uvms_model.kinematics import Kinematics
+from uvms_model.state import UvmsState
+from uvms_plant.integrator import Rk4Integrator, state_to_vector
+
+
+def _times(fn, repeats: int) -> np.ndarray:
+    for _ in range(50):
+        fn()
+    out = np.empty(repeats)
+    for i in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        out[i] = time.perf_counter() - t0
+    return out * 1e6
+
+
+def main() -> None:
+    description = load_description()
+    kinematics, dynamics = Kinematics(description), Dynamics(description)
+    integrator = Rk4Integrator(dynamics)
+    state = UvmsState.from_eta(
+        np.r_[0.1, 0.2, 0.3, 0.05, -0.1, 0.4],
+        np.deg2rad([10.0, 45.0, 90.0]),
+        nu=np.r_[0.1, 0.0, 0.05, 0.01, 0.02, 0.03],
+        q_dot=np.r_[0.1, -0.1, 0.2],
+    )
+    q_pin, zeta, x = state.q_pin, state.zeta, state_to_vector(state)
+    tau, current = np.zeros(dynamics.nv), np.array([0.2, 0.1, 0.0])
+    cases = {
+        "EE Jacobian (6x9)": lambda: kinematics.ee_jacobian(q_pin),
+        "EE kinematics (pose, J, J̇ζ)": lambda: kinematics.evaluate(q_pin, zeta),
+        "M and n with current": lambda: dynamics.terms(q_pin, zeta, current),
+        "forward dynamics ζ̇": lambda: dynamics.forward(q_pin, zeta, tau, current),
+        "RK4 plant step, dt = 1 ms": lambda: integrator.step(x, tau, 1e-3, current),
+    }
+    print("uvms_model benchmark (median / p90 over 2000 calls, µs)")
+    for name, fn in cases.items():
+        t = _times(fn, 2000)
+        print(f"  {name:32s} {np.median(t):8.1f} / {np.percentile(t, 90):8.1f}")
+    rk4 = np.median(_times(cases["RK4 plant step, dt = 1 ms"], 2000))
+    verdict = "meets" if rk4 < 200.0 else "misses"
+    print(f"  30 s at 1 kHz: {rk4 * 30000 / 1e6:.1f} s of RK4 ({verdict} the 200 µs/step target)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,151 @@
+"""UVMS dynamics with hydrodynamics: M(q) ζ̇ + n(q, ζ, V_c) = τ (MATH.md 2.1-2.2, seed eq. (2)).
+
+Rigid-body part (CRBA, RNEA with NED gravity) from Pinocchio; hydrodynamics per body i (vehicle,
+links, payload), each in its own hydrodynamic frame with twist v_i = J_i ζ (LOCAL, FSD-like):
+
+    M      = M_RB + Σ J_iᵀ M_A,i J_i
+    n      = C_RB ζ + g_RB + Σ J_iᵀ [ M_A,i (J̇_i ζ + [ω_i × v_c,i; 0]) + C_A,i(v_r,i) v_r,i
+                                      + D_i(v_r,i) v_r,i − w_b,i ] + D_q q̇
+
+with the current V_c constant in NED, v_c,i = R_iᵀ V_c, v_r,i = v_i − [v_c,i; 0] (added mass and
+damping act on the relative velocity, rigid-body terms on v), C_A from Fossen's m2c, D_i = D_L +
+D_Q|v_r|, and w_b,i the buoyancy wrench [f_b; r_b × f_b], f_b = R_iᵀ [0, 0, −ρ V_i g] (NED: z
+down). Joint viscous friction D_q from the URDF. τ = [τ_v (body wrench, FSD); τ_q (joint torques)]
+(6 + n,).
+
+Configurations are Pinocchio vectors q_pin = [p, quat xyzw, q]; velocities are ζ = [ν; q̇].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .description import UvmsDescription
+
+_LOCAL = pin.ReferenceFrame.LOCAL
+
+
+def _levi_civita() -> np.ndarray:
+    eps = np.zeros((3, 3, 3))
+    eps[0, 1, 2] = eps[1, 2, 0] = eps[2, 0, 1] = 1.0
+    eps[0, 2, 1] = eps[2, 1, 0] = eps[1, 0, 2] = -1.0
+    return eps.transpose(1, 2, 0).reshape(9, 3)  # [j*3 + k, i] = ε_ijk
+
+
+_EPS = _levi_civita()
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (N, 3) arrays as one outer product and one matmul.
+
+    np.cross costs tens of µs at this size; this is a few µs.
+    """
+    return (a[:, :, None] * b[:, None, :]).reshape(-1, 9) @ _EPS
+
+
+class Dynamics:
+    """The dynamic model of one description (owns Pinocchio model and data; not thread-safe)."""
+
+    def __init__(self, description: UvmsDescription):
+        self.description = description
+        self.model = description.build_pinocchio_model()
+        self.data = self.model.createData()
+        self.nv = self.model.nv
+        bodies = description.hydro_bodies
+        self._frames = [self.model.getFrameId(f"hydro/{b.name}") for b in bodies]
+        self._M_A = np.array([b.added_mass for b in bodies])  # (b, 6, 6)
+        self._D_L = np.array([b.linear_damping for b in bodies])  # (b, 6)
+        self._D_Q = np.array([b.quadratic_damping for b in bodies])  # (b, 6)
+        self._buoyancy = description.rho * description.g * np.array([b.volume_m3 for b in bodies])
+        self._cob = np.array([b.cob for b in bodies])  # (b, 3)
+        self._joint_damping = self.model.damping.copy()
+        self._rigid_joints = [
+            int(self.model.frames[self.model.getFrameId(b.link)].parentJoint)
+            for b in description.rigid_bodies
+        ]
+
+    def _hydro_kinematics(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per hydro body, from the last forward pass: Jacobians (b, 6, nv) LOCAL, bias
+        accelerations J̇_i ζ (b, 6) and rotations R_i (b, 3, 3) (body -> NED)."""
+        model, data = self.model, self.data
+        Js, biases, Rs = [], [], []
+        for fid in self._frames:
+            pin.updateFramePlacement(model, data, fid)
+            Js.append(pin.getFrameJacobian(model, data, fid, _LOCAL))
+            biases.append(pin.getFrameAcceleration(model, data, fid, _LOCAL).vector)
+            Rs.append(data.oMf[fid].rotation)
+        return np.array(Js), np.array(biases), np.array(Rs)
+
+    def terms(
+        self, q_pin: np.ndarray, zeta: np.ndarray, v_current_ned: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """M (nv, nv) symmetric positive definite and n (nv,) at one state.
+
+        v_current_ned (3,) [m/s]: the ocean current in NED (default: none).
+        """
+        model, data = self.model, self.data
+        # One pass: M_RB (full, symmetric in Pinocchio >= 3), C_RB ζ + g_RB, joint Jacobians and
+        # the bias accelerations J̇ζ of every joint (zero joint acceleration).
+        pin.computeAllTerms(model, data, q_pin, zeta)
+        n = data.nle + self._joint_damping * zeta
+        Js, biases, Rs = self._hydro_kinematics()
+        M_A = self._M_A
+        M = data.M + (Js.transpose(0, 2, 1) @ M_A @ Js).sum(axis=0)
+        v = Js @ zeta  # (b, 6) body twists
+        w = v[:, 3:]
+        v_r = v.copy()
+        v_c = np.zeros_like(w)
+        if v_current_ned is not None:
+            v_c = Rs.transpose(0, 2, 1) @ v_current_ned  # (b, 3) current in each body frame
+            v_r[:, :3] -= v_c
+        momentum = (M_A @ v_r[:, :, None])[:, :, 0]
+        up = Rs[:, 2, :]  # R_iᵀ e_z: NED down in each body frame
+        # All row-wise cross products in one call (np.cross is slow at this size):
+        # ω×v_c (relative acceleration), ω×p, v_r×p, ω×h (Fossen m2c), r_b×(R_iᵀ e_z) (buoyancy).
+        crosses = _cross(
+            np.concatenate([w, w, v_r[:, :3], w, self._cob]),
+            np.concatenate([v_c, momentum[:, :3], momentum[:, :3], momentum[:, 3:], up]),
+        ).reshape(5, -1, 3)
+        a_r = biases.copy()
+        a_r[:, :3] += crosses[0]
+        c_a = np.concatenate([crosses[1], crosses[2] + crosses[3]], axis=1)
+        damping = (self._D_L + self._D_Q * np.abs(v_r)) * v_r
+        rho_v_g = self._buoyancy[:, None]
+        w_b = -rho_v_g * np.concatenate([up, crosses[4]], axis=1)  # [f_b; r_b × f_b]
+        wrench = (M_A @ a_r[:, :, None])[:, :, 0] + c_a + damping - w_b
+        n = n + (Js.transpose(0, 2, 1) @ wrench[:, :, None]).sum(axis=0)[:, 0]
+        return M, n
+
+    def forward(
+        self,
+        q_pin: np.ndarray,
+        zeta: np.ndarray,
+        tau: np.ndarray,
+        v_current_ned: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """ζ̇ (nv,) = M⁻¹ (τ − n) for generalized forces τ (nv,) = [τ_v (FSD); τ_q]."""
+        M, n = self.terms(q_pin, zeta, v_current_ned)
+        return np.linalg.solve(M, tau - n)
+
+    def potential_energy(self, q_pin: np.ndarray) -> float:
+        """Gravity plus buoyancy potential [J] in NED: Σ −m g z_cg + Σ ρ V g z_cb."""
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, q_pin)
+        g = self.description.g
+        U = 0.0
+        for body, joint in zip(self.description.rigid_bodies, self._rigid_joints, strict=True):
+            U -= body.mass * g * data.oMi[joint].act(body.com)[2]
+        for fid, cob, b in zip(self._frames, self._cob, self._buoyancy, strict=True):
+            pin.updateFramePlacement(model, data, fid)
+            U += b * data.oMf[fid].act(cob)[2]
+        return float(U)
+
+    def kinetic_energy(self, q_pin: np.ndarray, zeta: np.ndarray) -> float:
+        """½ ζᵀ M ζ [J], rigid body plus added mass."""
+        M, _ = self.terms(q_pin, np.zeros(self.nv))
+        return float(0.5 * zeta @ M @ zeta)
+
+    def energy(self, q_pin: np.ndarray, zeta: np.ndarray) -> float:
+        """Total energy [J]: kinetic (with added mass) + gravity and buoyancy potential."""
+        return self.kinetic_energy(q_pin, zeta) + self.potential_energy(q_pin)

@@ -1,0 +1,32 @@
+"""Where the package's configuration lives, in a source checkout and in a colcon install.
+
+A source checkout (or an editable pip install) uses ``<repo>/config``; a colcon install uses
+``<prefix>/share/uvms/config``. ``UVMS_CONFIG_DIR`` overrides both.
+"""
+
+import os
+import sys
+from pathlib import Path
+
+_REPO_CONFIG = Path(__file__).resolve().parent.parent / "config"
+
+
+def config_dir() -> Path:
+    """Return the folder holding description/, scenarios/, params/ and planner/."""
+    override = os.environ.get("UVMS_CONFIG_DIR")
+    if override:
+        return Path(override)
+    if _REPO_CONFIG.is_dir():
+        return _REPO_CONFIG
+    for prefix in (sys.prefix, *os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)):
+        candidate = Path(prefix) / "share" / "uvms" / "config"
+        if prefix and candidate.is_dir():
+            return candidate
+    raise FileNotFoundError(
+        "cannot find the uvms config folder: set UVMS_CONFIG_DIR or source the colcon install"
+    )
+
+
+def default_description_path() -> Path:
+    """The default UVMS description: BlueROV2 Heavy + 3-joint arm (MATH.md 1.1, 2.3)."""
+    return config_dir() / "description" / "bluerov2_heavy_rrr.yaml"
