@@ -1,0 +1,69 @@
+# uvms: the everyday commands. A newcomer needs two: `make demo` and `make test`.
+#
+#   make setup    create .venv/ with $(PYTHON); install the pinned dependencies and uvms (editable)
+#   make test     run the whole pytest suite (no test collected counts as a failure)
+#   make lint     ruff check + ruff format --check
+#   make format   apply ruff's safe fixes and formatting
+#   make bench    run every bench/bench_*.py script
+#   make demo     run the demo into out/demo
+#   make clean    remove build products (keeps .venv/); `make distclean` removes .venv/ too
+
+PYTHON ?= python3
+VENV ?= .venv
+VENV_PYTHON := $(VENV)/bin/python
+SETUP_STAMP := $(VENV)/.uvms-setup.stamp
+PIP_INSTALL := $(VENV_PYTHON) -m pip install --quiet --disable-pip-version-check
+PYTEST_ARGS ?=
+
+# A shell that sourced a ROS install (/opt/ros/<distro>/setup.bash) or another workspace must not
+# leak into the venv: its Python path and libraries are for another interpreter, and its domain,
+# middleware or namespace settings would change what the tests see.
+unexport PYTHONPATH AMENT_PREFIX_PATH COLCON_PREFIX_PATH CMAKE_PREFIX_PATH LD_LIBRARY_PATH
+unexport ROS_DISTRO ROS_VERSION ROS_PYTHON_VERSION ROS_DOMAIN_ID ROS_NAMESPACE ROS_LOCALHOST_ONLY
+unexport ROS_STATIC_PEERS RMW_IMPLEMENTATION UVMS_CONFIG_DIR
+
+# ROS logs go to the (ignored) build folder, DDS discovery stays on this machine, figures render
+# without a display.
+export ROS_LOG_DIR := $(CURDIR)/build/ros_log
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+export MPLBACKEND := Agg
+
+.PHONY: setup test lint format bench demo clean distclean
+
+setup: $(SETUP_STAMP)
+
+# Quick when nothing changed: the stamp is newer than the files that define the environment.
+# The packages' __init__.py files are listed too: the editable install maps the top-level
+# packages it saw, so a new package needs `pip install -e .` again.
+$(SETUP_STAMP): requirements.txt constraints.txt setup.py setup.cfg $(wildcard */__init__.py)
+	test -x $(VENV_PYTHON) || $(PYTHON) -m venv $(VENV)
+	$(PIP_INSTALL) -c constraints.txt pip setuptools
+	$(PIP_INSTALL) -c constraints.txt -r requirements.txt
+	$(PIP_INSTALL) --no-deps --no-build-isolation -e .
+	$(VENV_PYTHON) -c "import rclpy, pinocchio, rosbags, mcap, uvms_bringup.cli"
+	touch $@
+
+# pytest exits 5 when it collects no test; make stops on any non-zero exit, so that fails too.
+test: setup
+	$(VENV_PYTHON) -m pytest -q --durations=5 $(PYTEST_ARGS)
+
+lint: setup
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+format: setup
+	$(VENV)/bin/ruff check --fix-only .
+	$(VENV)/bin/ruff format .
+
+bench: setup
+	$(VENV)/bin/uvms bench
+
+demo: setup
+	$(VENV_PYTHON) -m uvms_bringup.demo --out out/demo
+
+clean:
+	rm -rf build install log out .pytest_cache .ruff_cache *.egg-info
+	find . -path ./$(VENV) -prune -o -type d -name __pycache__ -prune -exec rm -rf {} +
+
+distclean: clean
+	rm -rf $(VENV)

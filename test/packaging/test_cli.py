@@ -1,0 +1,91 @@
+"""The executables start: `uvms --help` and `uvms bench` work, the node stubs refuse to run.
+
+test_stub_executable_exits_2_until_the_node_graph_exists is about the placeholders of issue 4:
+replace it with real start-up tests when the nodes exist.
+"""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from uvms_bringup import cli
+
+REPO = Path(__file__).resolve().parents[2]
+SUBCOMMANDS = ("run", "analyse", "replay", "bench")
+
+# executable -> the module `python -m` runs when the console script is not installed
+STUB_EXECUTABLES = {
+    "uvms_plant": "uvms_plant",
+    "uvms_planner": "uvms_planner",
+    "uvms_controller": "uvms_controller",
+    "uvms_recorder": "uvms_bringup.recorder",
+}
+
+
+def command_for(executable: str, module: str) -> list[str]:
+    """The venv's console script when installed (`make setup`), else `python -m module`."""
+    script = Path(sys.executable).parent / executable
+    return [str(script)] if script.is_file() else [sys.executable, "-m", module]
+
+
+def run(command: list[str]) -> subprocess.CompletedProcess[str]:
+    """Run ``command`` from the repository root, capturing its text output."""
+    return subprocess.run(
+        command, cwd=REPO, capture_output=True, text=True, timeout=60, check=False
+    )
+
+
+def test_uvms_help_lists_the_four_subcommands() -> None:
+    result = run(command_for("uvms", "uvms_bringup.cli") + ["--help"])
+    assert result.returncode == 0, result.stderr
+    for subcommand in SUBCOMMANDS:
+        assert subcommand in result.stdout
+
+
+@pytest.mark.parametrize("subcommand", SUBCOMMANDS)
+def test_each_subcommand_has_its_own_help(subcommand: str) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main([subcommand, "--help"])
+    assert exit_info.value.code == 0
+
+
+@pytest.mark.parametrize("subcommand", ["run", "analyse", "replay"])
+def test_pending_subcommand_says_not_implemented_and_exits_2(
+    subcommand: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert cli.main([subcommand]) == 2
+    assert "not implemented yet (issue" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("executable", sorted(STUB_EXECUTABLES))
+def test_stub_executable_exits_2_until_the_node_graph_exists(executable: str) -> None:
+    result = run(command_for(executable, STUB_EXECUTABLES[executable]))
+    assert result.returncode == 2, result.stderr
+    assert f"{executable}: not implemented yet" in result.stderr
+
+
+def test_bench_runs_every_bench_script_and_reports_failures(
+    tmp_path: Path, capfd: pytest.CaptureFixture[str]
+) -> None:
+    bench_dir = tmp_path / "bench"
+    bench_dir.mkdir()
+    (bench_dir / "bench_fast.py").write_text("print('fast: 1.0 ms')\n")
+    (bench_dir / "bench_broken.py").write_text("raise SystemExit(3)\n")
+    (bench_dir / "helper.py").write_text("raise SystemExit('not a benchmark')\n")
+
+    assert cli.run_bench(bench_dir=bench_dir) == 1
+    out = capfd.readouterr().out
+    assert "fast: 1.0 ms" in out
+    assert "bench_broken.py: exit code 3" in out
+    assert "helper" not in out
+
+    assert cli.run_bench(["fast"], bench_dir=bench_dir) == 0
+
+
+def test_bench_without_a_bench_folder_skips_with_a_message(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert cli.run_bench(bench_dir=tmp_path / "bench") == 0
+    assert "no benchmarks here" in capsys.readouterr().out

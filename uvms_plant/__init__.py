@@ -1,0 +1,1 @@
+"""True-model UVMS simulator: fixed-step integration, disturbances, lockstep/real-time stepping."""
