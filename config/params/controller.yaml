@@ -1,0 +1,30 @@
+# ROS 2 parameters of uvms_controller (also read by the library closed loop).
+# c1: task-space outer-loop SMC (MATH.md 3); gains per unit of task/joint-space inertia (see
+#     uvms_controller/task_smc.py): k_s [1/s], gamma [m/s^2, rad/s^2], phi [m/s, rad/s].
+#     Task vectors are [x y z | rot x y z] in NED; joint vectors follow zeta = [nu; q_dot].
+# c2: classic joint-space SMC (MATH.md 6.3), gains in force units (N, N m per m/s, rad/s).
+uvms_controller:
+  ros__parameters:
+    controller: c1
+    c1:
+      k_p: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+      k_i: [4.0, 4.0, 4.0, 4.0, 4.0, 4.0]
+      integral_limit: [2.0, 2.0, 2.0, 2.0, 2.0, 2.0]
+      k_s: [40.0, 40.0, 40.0, 40.0, 40.0, 40.0]
+      gamma: [5.0, 5.0, 5.0, 5.0, 5.0, 5.0]
+      phi: [0.05, 0.05, 0.05, 0.05, 0.05, 0.05]
+      k_n: [5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0]
+      k_ni: [5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0]
+      gamma_n: [0.2, 0.2, 0.2, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]
+      phi_n: [0.05, 0.05, 0.05, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]
+      null_integral_limit: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]
+      filter_time_constant_s: 0.05
+    c2:
+      lambda_q: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+      k_q: [60.0, 60.0, 60.0, 2.0, 2.0, 2.0, 3.0, 3.0, 3.0]
+      gamma_q: [10.0, 10.0, 10.0, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]
+      phi_q: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.2, 0.2, 0.2]
+      filter_time_constant_s: 0.05
+    # Output limits: body wrench [N, N m] (before thruster allocation) and joint torques [N m].
+    wrench_limit: [150.0, 150.0, 200.0, 40.0, 40.0, 40.0]
+    effort_limit: [30.0, 30.0, 30.0]

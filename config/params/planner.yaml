@@ -1,0 +1,21 @@
+# ROS 2 parameters of uvms_planner (also read by the library closed loop). MATH.md 4-6.
+uvms_planner:
+  ros__parameters:
+    method: proposed          # pse | wpse | proposed
+    feedback: measured        # measured (c1 cases) | integrated (proposed_c2)
+    k_p: [2.0, 2.0, 2.0, 2.0, 2.0, 2.0]   # EE task gain [1/s], [x y z | rot]
+    k_jl: 1.0                 # joint-limit task gain [1/s]
+    k_va: 3.0                 # vehicle-pitch task gain [1/s] (MATH.md 4.3 suggests 1; 3 keeps |pitch| < 10 deg)
+    wpse_vehicle_weight: 2.0  # W-pse: W = blockdiag(w_v I6, I3), w_v / w_m
+    beta_source: network      # network (third fuzzy output) | rule (beta_0 + (1-beta_0) c_beta max(alpha))
+    beta_0: 0.2
+    c_beta: 0.8
+    epsilon_w: 0.05           # regularisation of W_coord
+    dls_epsilon: 0.05         # variable damping: sigma_min threshold
+    dls_lambda_max: 0.05
+    jl_rate_band: 0.05        # W_JL: q_dot band [rad/s] over which a joint's weight switches on
+    max_joint_rate: 0.65      # [rad/s]
+    max_vehicle_linear: 0.5   # [m/s]
+    max_vehicle_angular: 0.5  # [rad/s]
+    fuzzy_network: planner/fuzzy_network.yaml   # relative to the config folder
+    fuzzy_filter_time_constant_s: 0.2

@@ -1,0 +1,561 @@
+"""Message <-> numpy conversions of every topic payload, with the contract checked both ways.
+
+One pair per payload (the topics, frames and units are in msg_defs/topics.py):
+
+* ``odometry`` + ``joint_states`` <-> UvmsState: Odometry pose = p [m] and quat (x, y, z, w) of
+  R_B^I, both in map_ned; Odometry twist = ν = [u v w p q r] [m/s, rad/s] in base_link_fsd;
+  JointState position q [rad], velocity q̇ [rad/s], effort = applied τ_q [N m] or empty.
+* ``planner/vehicle_reference`` + ``planner/joint_reference`` + ``planner/ee_reference`` <->
+  ControlReference: the same layout for (p_r, quat_r, ν_r) and (q_r, q̇_r); the EE reference
+  Odometry carries p_d [m] and R_d (as a quaternion) in map_ned and ẋ_d = [ṗ_d; ω_d] in map_ned
+  axes (child_frame_id map_ned). ζ_r = [ν_r; q̇_r].
+* ``controller/wrench`` + ``controller/joint_effort`` <-> τ (6+n,) = [τ_v (FSD body wrench [N,
+  N m]); τ_q [N m]].
+* ``plant/ee_pose`` <-> (p_ee [m], R_ee (3, 3)) in map_ned; ``plant/disturbance`` <-> the body
+  wrench (6,) [N, N m] in base_link_fsd; ``plant/thrusters`` <-> u (k,) [N] in effort.
+* ``/clock`` <-> t [s].
+* ``planner/internals``, ``controller/internals`` <-> named values, as sensor_msgs/JointState:
+  value names in ``name``, values in ``position``, velocity and effort empty, no frame_id.
+  JointState is chosen over std_msgs/Float64MultiArray because it is stamped (in lockstep the
+  analysis aligns a step's internals with its state by the exact stamp t_k, not by arrival time)
+  and names each value in a field meant for names (MultiArrayDimension labels name array axes);
+  diagnostic_msgs/KeyValue would turn every float into a string. A vector is flattened with
+  indexed names, e.g. ``s[0]``, ``s[1]``.
+
+Time: a stamp is integer nanoseconds (builtin_interfaces/Time). seconds_to_stamp rounds t * 1e9 to
+the nearest integer, so t_k = k dt gives exactly k dt_ns and a float read back with
+stamp_to_seconds converts to the same nanoseconds again (exact for |t| below about 2^51 ns, 26
+days). Every ``stamp`` argument is either seconds (float) or a Time, which is copied unchanged:
+pass the incoming header.stamp on to answer a step with its own stamp, whatever its size.
+
+Joint arrays are written in the order of ``joint_names`` and read back by name, so a publisher may
+order them differently or carry more joints; a missing or repeated name is an error.
+
+Checks: every ``*_from_*`` rejects non-finite values, wrong array lengths, missing joint names, a
+zero, non-finite or non-unit (beyond 1e-3) quaternion and wrong frame ids; every ``*_to_*``
+rejects non-finite or wrongly sized input (a node never publishes NaN). Both raise MessageError,
+whose text is ``"<topic>: <field>: <problem>"``. Read quaternions are normalised.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Final
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, Vector3, Wrench, WrenchStamped
+from nav_msgs.msg import Odometry
+from numpy.typing import ArrayLike, NDArray
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from uvms_controller.interface import ControlReference
+from uvms_model.frames import quaternion_from_rotation, rotation_from_quaternion
+from uvms_model.state import UvmsState
+
+from .topics import (
+    CLOCK,
+    DISTURBANCE,
+    EE_POSE,
+    EE_REFERENCE,
+    JOINT_EFFORT_COMMAND,
+    JOINT_REFERENCE,
+    JOINT_STATES,
+    ODOMETRY,
+    THRUSTERS,
+    VEHICLE_REFERENCE,
+    WRENCH_COMMAND,
+    Topic,
+)
+
+Stamp = float | Time
+"""A message time: seconds (float) or a builtin_interfaces/Time (copied exactly)."""
+
+NANOSECONDS_PER_SECOND: Final = 1_000_000_000
+QUATERNION_NORM_TOLERANCE: Final = 1e-3
+ROTATION_TOLERANCE: Final = 1e-6
+_INT32_MIN: Final = -(2**31)
+_INT32_MAX: Final = 2**31 - 1
+_XYZ: Final = ("x", "y", "z")
+_INTEGER: Final = (int, np.integer)
+_REAL: Final = (int, float, np.integer, np.floating)
+_XYZW: Final = ("x", "y", "z", "w")
+
+
+class MessageError(ValueError):
+    """A message, or an array about to become one, breaks the topic contract.
+
+    The text is ``"<topic>: <field>: <problem>"``, e.g. ``"odometry: pose.pose.orientation:
+    quaternion norm 0 (must be 1 within 0.001)"``.
+    """
+
+    def __init__(self, topic: str, field: str, problem: str):
+        super().__init__(f"{topic}: {field}: {problem}")
+        self.topic, self.field, self.problem = topic, field, problem
+
+
+# --- time ----------------------------------------------------------------------------------------
+
+
+def seconds_to_stamp(t: float) -> Time:
+    """Time of t [s], rounded to the nearest nanosecond (round(t * 1e9), exact for t = k dt)."""
+    return nanoseconds_to_stamp(_nanoseconds_of_seconds(t, "stamp", "t"))
+
+
+def stamp_to_seconds(stamp: Time) -> float:
+    """t [s] of a Time: its integer nanoseconds / 1e9, correctly rounded."""
+    return stamp_to_nanoseconds(stamp) / NANOSECONDS_PER_SECOND
+
+
+def nanoseconds_to_stamp(ns: int) -> Time:
+    """Time of an integer number of nanoseconds (sec may be negative, nanosec in [0, 1e9))."""
+    if isinstance(ns, bool) or not isinstance(ns, _INTEGER):
+        raise MessageError("stamp", "ns", f"expected an integer, got {ns!r}")
+    sec, nanosec = divmod(int(ns), NANOSECONDS_PER_SECOND)
+    if not _INT32_MIN <= sec <= _INT32_MAX:
+        raise MessageError("stamp", "sec", f"{sec} s is outside the int32 range of a Time")
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def stamp_to_nanoseconds(stamp: Time) -> int:
+    """Integer nanoseconds sec * 1e9 + nanosec of a Time (nanosec must be below 1e9)."""
+    return _nanoseconds_of_stamp(stamp, "stamp", "stamp")
+
+
+def clock_msg(t: Stamp) -> Clock:
+    """/clock message of the simulated time t [s] (or a Time)."""
+    return Clock(clock=_stamp(t, CLOCK.name))
+
+
+def clock_from_msg(msg: Clock) -> float:
+    """Simulated time t [s] of a /clock message."""
+    return _nanoseconds_of_stamp(msg.clock, CLOCK.name, "clock") / NANOSECONDS_PER_SECOND
+
+
+# --- odometry + joint_states <-> UvmsState -------------------------------------------------------
+
+
+def state_to_messages(
+    state: UvmsState,
+    joint_names: Sequence[str],
+    stamp: Stamp,
+    effort: ArrayLike | None = None,
+) -> tuple[Odometry, JointState]:
+    """(``odometry``, ``joint_states``) of a measured state at ``stamp``.
+
+    joint_names (n,) name state.q in order; effort (n,) [N m] is the applied joint torque, or
+    None for an empty effort array.
+    """
+    names = _names(joint_names, JOINT_STATES.name, "joint_names")
+    n = len(names)
+    odometry = _odometry_msg(
+        ODOMETRY,
+        stamp,
+        _vector(state.p, 3, ODOMETRY.name, "p"),
+        _unit_quaternion(state.quat, ODOMETRY.name, "quat"),
+        _vector(state.nu, 6, ODOMETRY.name, "nu"),
+    )
+    joints = _joint_state_msg(
+        names,
+        _stamp(stamp, JOINT_STATES.name),
+        position=_vector(state.q, n, JOINT_STATES.name, "q"),
+        velocity=_vector(state.q_dot, n, JOINT_STATES.name, "q_dot"),
+        effort=None if effort is None else _vector(effort, n, JOINT_STATES.name, "effort"),
+    )
+    return odometry, joints
+
+
+def state_from_messages(
+    odometry: Odometry, joints: JointState, joint_names: Sequence[str]
+) -> UvmsState:
+    """UvmsState of an ``odometry`` and a ``joint_states`` message; q, q̇ in joint_names order.
+
+    The effort of joint_states is not part of the state and is not read. The caller pairs the two
+    messages (in lockstep they carry the same stamp).
+    """
+    p, quat, nu = _odometry_from_msg(odometry, ODOMETRY)
+    q, q_dot = _joint_fields(joints, joint_names, JOINT_STATES.name, ("position", "velocity"))
+    return UvmsState(p=p, quat=quat, q=q, nu=nu, q_dot=q_dot)
+
+
+# --- planner references <-> ControlReference -----------------------------------------------------
+
+
+def reference_to_messages(
+    reference: ControlReference, joint_names: Sequence[str], stamp: Stamp
+) -> tuple[Odometry, JointState, Odometry]:
+    """(``planner/vehicle_reference``, ``planner/joint_reference``, ``planner/ee_reference``).
+
+    vehicle_reference: pose (p_r, quat_r) in map_ned, twist ν_r = ζ_r[:6] in base_link_fsd;
+    joint_reference: position q_r, velocity q̇_r = ζ_r[6:] in joint_names order; ee_reference:
+    pose (p_d, R_d) and twist v_d = [ṗ_d; ω_d], all in map_ned.
+    """
+    names = _names(joint_names, JOINT_REFERENCE.name, "joint_names")
+    n = len(names)
+    zeta_r = _vector(reference.zeta_r, 6 + n, VEHICLE_REFERENCE.name, "zeta_r")
+    vehicle = _odometry_msg(
+        VEHICLE_REFERENCE,
+        stamp,
+        _vector(reference.p_r, 3, VEHICLE_REFERENCE.name, "p_r"),
+        _unit_quaternion(reference.quat_r, VEHICLE_REFERENCE.name, "quat_r"),
+        zeta_r[:6],
+    )
+    joints = _joint_state_msg(
+        names,
+        _stamp(stamp, JOINT_REFERENCE.name),
+        position=_vector(reference.q_r, n, JOINT_REFERENCE.name, "q_r"),
+        velocity=zeta_r[6:],
+    )
+    ee = _odometry_msg(
+        EE_REFERENCE,
+        stamp,
+        _vector(reference.p_d, 3, EE_REFERENCE.name, "p_d"),
+        _quaternion_of_rotation(reference.R_d, EE_REFERENCE.name, "R_d"),
+        _vector(reference.v_d, 6, EE_REFERENCE.name, "v_d"),
+    )
+    return vehicle, joints, ee
+
+
+def reference_from_messages(
+    vehicle_reference: Odometry,
+    joint_reference: JointState,
+    ee_reference: Odometry,
+    joint_names: Sequence[str],
+) -> ControlReference:
+    """ControlReference of the three planner messages; q_r, q̇_r in joint_names order."""
+    p_r, quat_r, nu_r = _odometry_from_msg(vehicle_reference, VEHICLE_REFERENCE)
+    q_r, q_dot_r = _joint_fields(
+        joint_reference, joint_names, JOINT_REFERENCE.name, ("position", "velocity")
+    )
+    p_d, quat_d, v_d = _odometry_from_msg(ee_reference, EE_REFERENCE)
+    return ControlReference(
+        zeta_r=np.concatenate([nu_r, q_dot_r]),
+        p_r=p_r,
+        quat_r=quat_r,
+        q_r=q_r,
+        p_d=p_d,
+        R_d=rotation_from_quaternion(quat_d),
+        v_d=v_d,
+    )
+
+
+# --- controller commands <-> τ -------------------------------------------------------------------
+
+
+def tau_to_messages(
+    tau: ArrayLike, joint_names: Sequence[str], stamp: Stamp
+) -> tuple[WrenchStamped, JointState]:
+    """(``controller/wrench``, ``controller/joint_effort``) of τ (6+n,) = [τ_v; τ_q]."""
+    names = _names(joint_names, JOINT_EFFORT_COMMAND.name, "joint_names")
+    tau = _vector(tau, 6 + len(names), WRENCH_COMMAND.name, "tau")
+    wrench = _wrench_msg(WRENCH_COMMAND, stamp, tau[:6])
+    joints = _joint_state_msg(names, _stamp(stamp, JOINT_EFFORT_COMMAND.name), effort=tau[6:])
+    return wrench, joints
+
+
+def tau_from_messages(
+    wrench: WrenchStamped, joint_effort: JointState, joint_names: Sequence[str]
+) -> NDArray[np.float64]:
+    """τ (6+n,) = [τ_v (FSD) [N, N m]; τ_q [N m] in joint_names order] of the two commands."""
+    tau_v = _wrench_from_msg(wrench, WRENCH_COMMAND)
+    (tau_q,) = _joint_fields(joint_effort, joint_names, JOINT_EFFORT_COMMAND.name, ("effort",))
+    return np.concatenate([tau_v, tau_q])
+
+
+# --- plant ground truth --------------------------------------------------------------------------
+
+
+def ee_pose_to_msg(p_ee: ArrayLike, R_ee: ArrayLike, stamp: Stamp) -> PoseStamped:
+    """``plant/ee_pose`` of the EE position p_ee (3,) [m] and attitude R_ee (3, 3) in map_ned."""
+    msg = PoseStamped()
+    msg.header.stamp = _stamp(stamp, EE_POSE.name)
+    msg.header.frame_id = EE_POSE.frame_id
+    msg.pose = _pose(
+        _vector(p_ee, 3, EE_POSE.name, "p_ee"),
+        _quaternion_of_rotation(R_ee, EE_POSE.name, "R_ee"),
+    )
+    return msg
+
+
+def ee_pose_from_msg(msg: PoseStamped) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(p_ee (3,) [m], R_ee (3, 3)) in map_ned of a ``plant/ee_pose`` message."""
+    _check_frame(msg.header.frame_id, EE_POSE.frame_id, EE_POSE.name, "header.frame_id")
+    p, quat = _pose_from_msg(msg.pose, EE_POSE.name, "pose")
+    return p, rotation_from_quaternion(quat)
+
+
+def wrench_to_msg(wrench: ArrayLike, stamp: Stamp) -> WrenchStamped:
+    """``plant/disturbance`` of the disturbance wrench (6,) = [force [N]; torque [N m]] in FSD."""
+    return _wrench_msg(DISTURBANCE, stamp, _vector(wrench, 6, DISTURBANCE.name, "wrench"))
+
+
+def wrench_from_msg(msg: WrenchStamped) -> NDArray[np.float64]:
+    """Disturbance wrench (6,) [N, N m] in base_link_fsd of a ``plant/disturbance`` message."""
+    return _wrench_from_msg(msg, DISTURBANCE)
+
+
+def thrusters_to_msg(u: ArrayLike, names: Sequence[str], stamp: Stamp) -> JointState:
+    """``plant/thrusters`` of the thruster forces u (k,) [N], named by the description."""
+    thruster_names = _names(names, THRUSTERS.name, "names")
+    return _joint_state_msg(
+        thruster_names,
+        _stamp(stamp, THRUSTERS.name),
+        effort=_vector(u, len(thruster_names), THRUSTERS.name, "u"),
+    )
+
+
+def thrusters_from_msg(msg: JointState, names: Sequence[str]) -> NDArray[np.float64]:
+    """Thruster forces u (k,) [N] in the order of ``names`` of a ``plant/thrusters`` message."""
+    (u,) = _joint_fields(msg, names, THRUSTERS.name, ("effort",))
+    return u
+
+
+# --- internals -----------------------------------------------------------------------------------
+
+
+def named_values_to_msg(
+    names: Sequence[str], values: ArrayLike, stamp: Stamp, *, topic: str = "internals"
+) -> JointState:
+    """Internals message: ``name`` = names, ``position`` = values (len(names),), rest empty.
+
+    ``topic`` only labels errors (``planner/internals`` or ``controller/internals``).
+    """
+    value_names = _names(names, topic, "names")
+    return _joint_state_msg(
+        value_names,
+        _stamp(stamp, topic),
+        position=_vector(values, len(value_names), topic, "values"),
+    )
+
+
+def named_values_from_msg(
+    msg: JointState, *, topic: str = "internals"
+) -> tuple[tuple[str, ...], NDArray[np.float64]]:
+    """(names, values (len(names),)) of an internals message, in the message's order."""
+    names = _names(msg.name, topic, "name")
+    values = _finite(np.array(msg.position, dtype=float), topic, "position", names, len(names))
+    return names, values
+
+
+# --- checks --------------------------------------------------------------------------------------
+
+
+def _finite(
+    values: NDArray[np.float64],
+    topic: str,
+    field: str,
+    labels: Sequence[str] | None = None,
+    size: int | None = None,
+) -> NDArray[np.float64]:
+    """``values`` itself once it is 1-D, of ``size`` entries (if given) and all finite."""
+    if values.ndim != 1 or (size is not None and values.size != size):
+        expected = "a 1-D array" if size is None else f"{size} values"
+        raise MessageError(topic, field, f"expected {expected}, got shape {values.shape}")
+    bad = np.flatnonzero(~np.isfinite(values))
+    if bad.size:
+        i = int(bad[0])
+        where = labels[i] if labels is not None else f"index {i}"
+        raise MessageError(topic, field, f"not finite ({values[i]} at {where})")
+    return values
+
+
+def _vector(value: ArrayLike, size: int, topic: str, field: str) -> NDArray[np.float64]:
+    """A finite float copy (size,) of an input array."""
+    try:
+        array = np.array(value, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise MessageError(topic, field, f"not a numeric array ({error})") from None
+    return _finite(array, topic, field, size=size)
+
+
+def _names(names: Sequence[str], topic: str, field: str) -> tuple[str, ...]:
+    """Names as a tuple, each a non-empty string, none repeated."""
+    if isinstance(names, str) or not isinstance(names, Sequence):
+        raise MessageError(topic, field, f"expected a sequence of names, got {names!r}")
+    result = tuple(names)
+    for name in result:
+        if not isinstance(name, str) or not name:
+            raise MessageError(topic, field, f"expected non-empty strings, got {name!r}")
+    if len(set(result)) != len(result):
+        repeated = sorted({name for name in result if result.count(name) > 1})
+        raise MessageError(topic, field, f"repeated names {repeated}")
+    return result
+
+
+def _check_frame(actual: str, expected: str | None, topic: str, field: str) -> None:
+    if actual != expected:
+        raise MessageError(topic, field, f"frame {actual!r}, expected {expected!r}")
+
+
+def _unit_quaternion(value: ArrayLike, topic: str, field: str) -> NDArray[np.float64]:
+    """A finite quaternion (4,) (x, y, z, w) of norm 1 within the tolerance, normalised."""
+    quat = _vector(value, 4, topic, field)
+    norm = float(np.linalg.norm(quat))
+    if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
+        raise MessageError(
+            topic,
+            field,
+            f"quaternion norm {norm:.6g} (must be 1 within {QUATERNION_NORM_TOLERANCE:g})",
+        )
+    return quat / norm
+
+
+def _quaternion_of_rotation(value: ArrayLike, topic: str, field: str) -> NDArray[np.float64]:
+    """Unit quaternion (x, y, z, w), w >= 0, of a finite rotation matrix (3, 3)."""
+    try:
+        R = np.array(value, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise MessageError(topic, field, f"not a numeric array ({error})") from None
+    if R.shape != (3, 3):
+        raise MessageError(topic, field, f"expected a (3, 3) rotation, got shape {R.shape}")
+    _finite(R.ravel(), topic, field)
+    error = float(np.max(np.abs(R.T @ R - np.eye(3))))
+    if error > ROTATION_TOLERANCE or np.linalg.det(R) < 0.0:
+        raise MessageError(
+            topic,
+            field,
+            f"not a rotation (|RᵀR - I| = {error:.3g}, det = {np.linalg.det(R):.6g})",
+        )
+    return quaternion_from_rotation(R)
+
+
+def _stamp(stamp: Stamp, topic: str) -> Time:
+    """A fresh Time of seconds or a copy of a Time."""
+    if isinstance(stamp, Time):
+        _nanoseconds_of_stamp(stamp, topic, "header.stamp")
+        return Time(sec=stamp.sec, nanosec=stamp.nanosec)
+    return nanoseconds_to_stamp(_nanoseconds_of_seconds(stamp, topic, "header.stamp"))
+
+
+def _nanoseconds_of_seconds(t: float, topic: str, field: str) -> int:
+    if isinstance(t, bool) or not isinstance(t, _REAL):
+        raise MessageError(topic, field, f"expected seconds (a number) or a Time, got {t!r}")
+    if not math.isfinite(t):
+        raise MessageError(topic, field, f"time not finite ({t})")
+    return round(float(t) * 1e9)
+
+
+def _nanoseconds_of_stamp(stamp: Time, topic: str, field: str) -> int:
+    if not isinstance(stamp, Time):
+        raise MessageError(topic, field, f"expected a builtin_interfaces/Time, got {stamp!r}")
+    if stamp.nanosec >= NANOSECONDS_PER_SECOND:
+        raise MessageError(topic, field, f"nanosec {stamp.nanosec} is not below 1e9")
+    return stamp.sec * NANOSECONDS_PER_SECOND + stamp.nanosec
+
+
+# --- message pieces ------------------------------------------------------------------------------
+
+
+def _pose(p: NDArray[np.float64], quat: NDArray[np.float64]) -> Pose:
+    x, y, z, w = (float(c) for c in quat)
+    return Pose(
+        position=Point(x=float(p[0]), y=float(p[1]), z=float(p[2])),
+        orientation=Quaternion(x=x, y=y, z=z, w=w),
+    )
+
+
+def _pose_from_msg(
+    pose: Pose, topic: str, field: str
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    position, orientation = pose.position, pose.orientation
+    p = np.array([position.x, position.y, position.z])
+    _finite(p, topic, f"{field}.position", _XYZ)
+    quat = np.array([orientation.x, orientation.y, orientation.z, orientation.w])
+    _finite(quat, topic, f"{field}.orientation", _XYZW)
+    return p, _unit_quaternion(quat, topic, f"{field}.orientation")
+
+
+def _vector3(v: NDArray[np.float64]) -> Vector3:
+    return Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+
+
+def _vector3_from_msg(v: Vector3, topic: str, field: str) -> NDArray[np.float64]:
+    return _finite(np.array([v.x, v.y, v.z]), topic, field, _XYZ)
+
+
+def _odometry_msg(
+    topic: Topic,
+    stamp: Stamp,
+    p: NDArray[np.float64],
+    quat: NDArray[np.float64],
+    twist: NDArray[np.float64],
+) -> Odometry:
+    msg = Odometry()
+    msg.header.stamp = _stamp(stamp, topic.name)
+    msg.header.frame_id = topic.frame_id
+    msg.child_frame_id = topic.child_frame_id
+    msg.pose.pose = _pose(p, quat)
+    msg.twist.twist.linear = _vector3(twist[:3])
+    msg.twist.twist.angular = _vector3(twist[3:])
+    return msg
+
+
+def _odometry_from_msg(
+    msg: Odometry, topic: Topic
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """(p (3,), unit quat (4,), twist (6,)) of an Odometry of ``topic``, frames checked."""
+    _check_frame(msg.header.frame_id, topic.frame_id, topic.name, "header.frame_id")
+    _check_frame(msg.child_frame_id, topic.child_frame_id, topic.name, "child_frame_id")
+    p, quat = _pose_from_msg(msg.pose.pose, topic.name, "pose.pose")
+    twist = msg.twist.twist
+    linear = _vector3_from_msg(twist.linear, topic.name, "twist.twist.linear")
+    angular = _vector3_from_msg(twist.angular, topic.name, "twist.twist.angular")
+    return p, quat, np.concatenate([linear, angular])
+
+
+def _wrench_msg(topic: Topic, stamp: Stamp, wrench: NDArray[np.float64]) -> WrenchStamped:
+    msg = WrenchStamped()
+    msg.header.stamp = _stamp(stamp, topic.name)
+    msg.header.frame_id = topic.frame_id
+    msg.wrench = Wrench(force=_vector3(wrench[:3]), torque=_vector3(wrench[3:]))
+    return msg
+
+
+def _wrench_from_msg(msg: WrenchStamped, topic: Topic) -> NDArray[np.float64]:
+    _check_frame(msg.header.frame_id, topic.frame_id, topic.name, "header.frame_id")
+    force = _vector3_from_msg(msg.wrench.force, topic.name, "wrench.force")
+    torque = _vector3_from_msg(msg.wrench.torque, topic.name, "wrench.torque")
+    return np.concatenate([force, torque])
+
+
+def _joint_state_msg(
+    names: tuple[str, ...],
+    stamp: Time,
+    position: NDArray[np.float64] | None = None,
+    velocity: NDArray[np.float64] | None = None,
+    effort: NDArray[np.float64] | None = None,
+) -> JointState:
+    msg = JointState()
+    msg.header.stamp = stamp
+    msg.name = list(names)
+    if position is not None:
+        msg.position = position.tolist()
+    if velocity is not None:
+        msg.velocity = velocity.tolist()
+    if effort is not None:
+        msg.effort = effort.tolist()
+    return msg
+
+
+def _joint_fields(
+    msg: JointState, joint_names: Sequence[str], topic: str, fields: tuple[str, ...]
+) -> tuple[NDArray[np.float64], ...]:
+    """The arrays ``fields`` of a JointState, reordered to joint_names (matched by name)."""
+    wanted = _names(joint_names, topic, "joint_names")
+    present = _names(msg.name, topic, "name")
+    index = {name: i for i, name in enumerate(present)}
+    missing = [name for name in wanted if name not in index]
+    if missing:
+        raise MessageError(
+            topic, "name", f"missing joints {missing} (message has {list(present)})"
+        )
+    rows = [index[name] for name in wanted]
+    result = []
+    for field in fields:
+        values = np.asarray(getattr(msg, field), dtype=float)
+        if values.size != len(present):
+            raise MessageError(topic, field, f"{values.size} values for {len(present)} names")
+        result.append(_finite(values[rows], topic, field, wanted))
+    return tuple(result)

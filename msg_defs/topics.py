@@ -1,0 +1,281 @@
+"""Every topic of the UVMS graph, defined once: name, type, QoS, frame ids (ARCHITECTURE.md 3).
+
+Names are relative (``odometry``, ``planner/vehicle_reference``), so a namespace or a remap moves
+the whole graph; only ``/clock`` and ``/diagnostics`` are absolute, as ROS tools expect them.
+
+Frames (on the wire the model's own frames are used, not REP-103 ENU/FLU; the suffixes say so):
+
+* ``map_ned`` (WORLD_FRAME): the world frame, x north, y east, z down [m].
+* ``base_link_fsd`` (BODY_FRAME): the vehicle body, x forward, y starboard, z down, origin at the
+  body origin of the description.
+
+There is no end-effector frame id. ``plant/ee_pose`` is a PoseStamped in ``map_ned`` (a pose has no
+child frame), and ``planner/ee_reference`` carries x_d as the pose and ẋ_d = [ṗ_d; ω_d] as the
+twist, both vectors in ``map_ned`` axes (ṗ_d is the velocity of the EE point, not of the point at
+the origin of ``map_ned``), so its child_frame_id is ``map_ned`` too. An ``ee_ned`` frame would
+name a frame that no TF tree holds and whose orientation would contradict the pose R_d.
+
+QoS: state, references, commands and internals are reliable, keep-last 10, volatile: in lockstep
+every message is one step and none may be lost; a late joiner needs no history (the plant
+re-publishes the initial state). ``/clock`` is reliable, keep-last 1, volatile: only the latest
+time matters, and a reliable publisher also serves rclpy's and rclcpp's best-effort clock
+subscriptions. ``/diagnostics`` uses the ROS default (reliable, keep-last 10, volatile).
+
+The classification for a real vehicle: a bridge publishes BRIDGE_PUBLISHES (``odometry``,
+``joint_states``) and consumes BRIDGE_SUBSCRIBES (``controller/wrench``,
+``controller/joint_effort``); the SIM_ONLY topics (``/clock`` and ``plant/*``) exist only in
+simulation, and nothing that must run against a real vehicle may depend on them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Final
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+WORLD_FRAME: Final = "map_ned"
+BODY_FRAME: Final = "base_link_fsd"
+
+# Keep-last depth of the state, reference, command and internals topics.
+STREAM_DEPTH: Final = 10
+
+
+@dataclass(frozen=True)
+class Topic:
+    """One topic of the contract.
+
+    name: relative topic name (absolute only for /clock and /diagnostics); msg_type: the Python
+    message class; qos: the profile every publisher and subscriber uses (shared: do not mutate it);
+    frame_id: the header.frame_id every message carries, None where there is no frame (joint
+    arrays, time, diagnostics); description: the payload with units and frames; rate_hint: how
+    often it is published; child_frame_id: Odometry's child_frame_id (None for other types).
+    """
+
+    name: str
+    msg_type: type
+    qos: QoSProfile = field(compare=False)
+    frame_id: str | None
+    description: str
+    rate_hint: str
+    child_frame_id: str | None = None
+
+
+def _stream_qos() -> QoSProfile:
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=STREAM_DEPTH,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.VOLATILE,
+    )
+
+
+def _clock_qos() -> QoSProfile:
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=1,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.VOLATILE,
+    )
+
+
+def _diagnostics_qos() -> QoSProfile:
+    return QoSProfile(depth=10)
+
+
+_EVERY_STEP: Final = "once per control step (lockstep: stamped t_k of the step)"
+
+CLOCK: Final = Topic(
+    name="/clock",
+    msg_type=Clock,
+    qos=_clock_qos(),
+    frame_id=None,
+    description="simulated time t_k [s] (plant -> all, sim time only)",
+    rate_hint="once per plant step",
+)
+ODOMETRY: Final = Topic(
+    name="odometry",
+    msg_type=Odometry,
+    qos=_stream_qos(),
+    frame_id=WORLD_FRAME,
+    child_frame_id=BODY_FRAME,
+    description=(
+        "measured vehicle pose (p [m], R_B^I as quaternion xyzw) of base_link_fsd in map_ned; "
+        "twist = body velocity ν = [u v w p q r] [m/s, rad/s] in base_link_fsd "
+        "(plant or bridge -> planner, controller)"
+    ),
+    rate_hint=_EVERY_STEP,
+)
+JOINT_STATES: Final = Topic(
+    name="joint_states",
+    msg_type=JointState,
+    qos=_stream_qos(),
+    frame_id=None,
+    description=(
+        "measured arm joints by name: position q [rad], velocity q̇ [rad/s], effort = applied "
+        "τ_q [N m] or empty (plant or bridge -> planner, controller)"
+    ),
+    rate_hint=_EVERY_STEP,
+)
+VEHICLE_REFERENCE: Final = Topic(
+    name="planner/vehicle_reference",
+    msg_type=Odometry,
+    qos=_stream_qos(),
+    frame_id=WORLD_FRAME,
+    child_frame_id=BODY_FRAME,
+    description=(
+        "reference vehicle pose η_r (p_r [m], quat_r xyzw) in map_ned; twist = reference body "
+        "velocity ν_r [m/s, rad/s] in base_link_fsd (planner -> controller)"
+    ),
+    rate_hint=_EVERY_STEP,
+)
+JOINT_REFERENCE: Final = Topic(
+    name="planner/joint_reference",
+    msg_type=JointState,
+    qos=_stream_qos(),
+    frame_id=None,
+    description=(
+        "reference arm joints by name: position q_r [rad], velocity q̇_r [rad/s], effort empty "
+        "(planner -> controller)"
+    ),
+    rate_hint=_EVERY_STEP,
+)
+EE_REFERENCE: Final = Topic(
+    name="planner/ee_reference",
+    msg_type=Odometry,
+    qos=_stream_qos(),
+    frame_id=WORLD_FRAME,
+    child_frame_id=WORLD_FRAME,
+    description=(
+        "desired EE pose x_d (p_d [m], R_d as quaternion xyzw) in map_ned; twist = ẋ_d = "
+        "[ṗ_d [m/s]; ω_d [rad/s]] of the EE, both in map_ned axes (planner -> controller)"
+    ),
+    rate_hint=_EVERY_STEP,
+)
+WRENCH_COMMAND: Final = Topic(
+    name="controller/wrench",
+    msg_type=WrenchStamped,
+    qos=_stream_qos(),
+    frame_id=BODY_FRAME,
+    description=(
+        "body wrench command τ_v = [X Y Z [N]; K M N [N m]] about the body origin, in "
+        "base_link_fsd (controller -> plant or bridge)"
+    ),
+    rate_hint=_EVERY_STEP,
+)
+JOINT_EFFORT_COMMAND: Final = Topic(
+    name="controller/joint_effort",
+    msg_type=JointState,
+    qos=_stream_qos(),
+    frame_id=None,
+    description=(
+        "joint torque command τ_q [N m] by joint name in effort; position and velocity empty "
+        "(controller -> plant or bridge)"
+    ),
+    rate_hint=_EVERY_STEP,
+)
+EE_POSE: Final = Topic(
+    name="plant/ee_pose",
+    msg_type=PoseStamped,
+    qos=_stream_qos(),
+    frame_id=WORLD_FRAME,
+    description="ground-truth EE pose (p_ee [m], R_ee as quaternion xyzw) in map_ned (analysis)",
+    rate_hint=_EVERY_STEP,
+)
+DISTURBANCE: Final = Topic(
+    name="plant/disturbance",
+    msg_type=WrenchStamped,
+    qos=_stream_qos(),
+    frame_id=BODY_FRAME,
+    description=(
+        "ground-truth disturbance wrench on the vehicle (current, payload) [N, N m] about the "
+        "body origin, in base_link_fsd (analysis)"
+    ),
+    rate_hint=_EVERY_STEP,
+)
+THRUSTERS: Final = Topic(
+    name="plant/thrusters",
+    msg_type=JointState,
+    qos=_stream_qos(),
+    frame_id=None,
+    description=(
+        "per-thruster force u [N] after allocation and saturation, by thruster name in effort; "
+        "position and velocity empty (analysis)"
+    ),
+    rate_hint=_EVERY_STEP,
+)
+DIAGNOSTICS: Final = Topic(
+    name="/diagnostics",
+    msg_type=DiagnosticArray,
+    qos=_diagnostics_qos(),
+    frame_id=None,
+    description="node health: OK / WARN / ERROR / STALE with reasons (every node)",
+    rate_hint="about 1 Hz, and on every change of level",
+)
+PLANNER_INTERNALS: Final = Topic(
+    name="planner/internals",
+    msg_type=JointState,
+    qos=_stream_qos(),
+    frame_id=None,
+    description=(
+        "named values of the planner (fuzzy memberships, rule activations, α_JL, α_VA, β, "
+        "secondary-task errors): value names in name, values in position (SI units)"
+    ),
+    rate_hint=_EVERY_STEP,
+)
+CONTROLLER_INTERNALS: Final = Topic(
+    name="controller/internals",
+    msg_type=JointState,
+    qos=_stream_qos(),
+    frame_id=None,
+    description=(
+        "named values of the controller (sliding variable s, tracking errors, saturation flags): "
+        "value names in name, values in position (SI units)"
+    ),
+    rate_hint=_EVERY_STEP,
+)
+
+TOPICS: Final[Mapping[str, Topic]] = MappingProxyType(
+    {
+        topic.name: topic
+        for topic in (
+            CLOCK,
+            ODOMETRY,
+            JOINT_STATES,
+            VEHICLE_REFERENCE,
+            JOINT_REFERENCE,
+            EE_REFERENCE,
+            WRENCH_COMMAND,
+            JOINT_EFFORT_COMMAND,
+            EE_POSE,
+            DISTURBANCE,
+            THRUSTERS,
+            DIAGNOSTICS,
+            PLANNER_INTERNALS,
+            CONTROLLER_INTERNALS,
+        )
+    }
+)
+"""Every topic of the graph by name (the registry the nodes, the recorder and the analysis use)."""
+
+BRIDGE_PUBLISHES: Final = frozenset({ODOMETRY.name, JOINT_STATES.name})
+"""What a real vehicle bridge publishes in place of the plant."""
+BRIDGE_SUBSCRIBES: Final = frozenset({WRENCH_COMMAND.name, JOINT_EFFORT_COMMAND.name})
+"""What a real vehicle bridge consumes in place of the plant."""
+BRIDGE_TOPICS: Final = BRIDGE_PUBLISHES | BRIDGE_SUBSCRIBES
+"""The whole interface between the graph and a vehicle, simulated or real."""
+SIM_ONLY: Final = frozenset({CLOCK.name, EE_POSE.name, DISTURBANCE.name, THRUSTERS.name})
+"""Topics that exist only in simulation (a real vehicle has no ground truth and no sim time)."""
+
+
+def type_name(topic: Topic) -> str:
+    """The ROS 2 type name of the topic's messages, e.g. ``"nav_msgs/msg/Odometry"``."""
+    package = topic.msg_type.__module__.split(".", 1)[0]
+    return f"{package}/msg/{topic.msg_type.__name__}"

@@ -1,0 +1,224 @@
+"""uvms_planner/trajectory.py: the scenario EE trajectories (MATH.md 7.1) in NED."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from scipy.spatial.transform import Rotation
+
+from uvms_model.frames import rotation_from_rpy
+from uvms_planner.trajectory import (
+    ArcTrajectory,
+    ScenarioError,
+    WaypointTrajectory,
+    trajectory_from_config,
+)
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "config" / "scenarios"
+SCENARIO_FILES = ["paper_arc.yaml", "straight_line.yaml", "waypoints_demo.yaml"]
+R0 = rotation_from_rpy(np.deg2rad([139.0, 0.0, 90.0]))
+A = np.array([-0.90, 0.70, 0.0])
+B = np.array([-2.11, 1.10, 1.35])
+ARC = {
+    "type": "arc",
+    "start_m": A.tolist(),
+    "end_m": B.tolist(),
+    "centre_m": [-2.60, 1.20, -0.36],
+    "duration_s": 30.0,
+    "time_law": "cubic",
+}
+
+
+def _scenario(name):
+    path = SCENARIOS / name
+    section = yaml.safe_load(path.read_text())["trajectory"]
+    return trajectory_from_config(section, R0, source=str(path))
+
+
+@pytest.fixture(params=SCENARIO_FILES)
+def trajectory(request):
+    return _scenario(request.param)
+
+
+def _interior_times(trajectory, seed, n=40, h=1e-3):
+    """Random times away from the ends and from waypoint times (where ω̇ jumps)."""
+    rng = np.random.default_rng(seed)
+    ts = rng.uniform(0.01, trajectory.duration - 0.01, 4 * n)
+    if isinstance(trajectory, WaypointTrajectory):
+        gap = np.min(np.abs(ts[:, None] - trajectory.times[None, :]), axis=1)
+        ts = ts[gap > 10 * h]
+    return ts[:n]
+
+
+def _vee(S):
+    return np.stack([S[..., 2, 1], S[..., 0, 2], S[..., 1, 0]], axis=-1)
+
+
+def test_arc_starts_at_A_and_ends_at_B_exactly():
+    arc = _scenario("paper_arc.yaml")
+    assert isinstance(arc, ArcTrajectory)
+    np.testing.assert_allclose(arc.sample(0.0).p, A, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(arc.sample(30.0).p, B, rtol=0, atol=1e-12)
+
+
+def test_arc_mid_point_matches_math_md():
+    np.testing.assert_allclose(
+        _scenario("paper_arc.yaml").sample(15.0).p, [-1.3258, 0.8512, 0.8551], atol=1e-3
+    )
+
+
+def test_arc_geometry_matches_math_md():
+    arc = _scenario("paper_arc.yaml")
+    assert arc.angle == pytest.approx(1.08696, abs=1e-5)
+    ts = np.linspace(0.0, 30.0, 3001)
+    speed = np.linalg.norm(arc.sample_many(ts).v, axis=1)
+    assert speed.max() == pytest.approx(0.098, abs=1e-3)
+    assert ts[np.argmax(speed)] == pytest.approx(15.0, abs=0.2)  # radius blend: not exactly 15
+
+
+def test_every_kind_starts_and_ends_at_its_endpoints_at_rest(trajectory):
+    for t in (0.0, trajectory.duration):
+        sample = trajectory.sample(t)
+        np.testing.assert_allclose(sample.v, 0.0, atol=1e-12)
+        np.testing.assert_allclose(sample.omega, 0.0, atol=1e-12)
+    np.testing.assert_allclose(trajectory.sample(0.0).p, A, atol=1e-12)
+    np.testing.assert_allclose(trajectory.sample(trajectory.duration).p, B, atol=1e-12)
+
+
+def test_start_is_held_before_zero_and_end_after_the_duration(trajectory):
+    for t, t_edge in ((-5.0, 0.0), (trajectory.duration + 5.0, trajectory.duration)):
+        held, edge = trajectory.sample(t), trajectory.sample(t_edge)
+        np.testing.assert_allclose(held.p, edge.p, atol=1e-15)
+        np.testing.assert_allclose(held.R, edge.R, atol=1e-15)
+        for zero in (held.v, held.a, held.omega, held.omega_dot):
+            np.testing.assert_array_equal(zero, 0.0)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_velocity_and_acceleration_match_central_finite_differences(trajectory, seed):
+    h = 1e-3
+    ts = _interior_times(trajectory, seed, h=h)
+    now, plus, minus = (trajectory.sample_many(ts + d) for d in (0.0, h, -h))
+    np.testing.assert_allclose(now.v, (plus.p - minus.p) / (2 * h), atol=1e-8)
+    np.testing.assert_allclose(now.a, (plus.v - minus.v) / (2 * h), atol=1e-8)
+    np.testing.assert_allclose(now.a, (plus.p - 2 * now.p + minus.p) / h**2, atol=1e-6)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_angular_velocity_matches_finite_differences_of_R(trajectory, seed):
+    h = 1e-4
+    ts = _interior_times(trajectory, seed, h=h)
+    now, plus, minus = (trajectory.sample_many(ts + d) for d in (0.0, h, -h))
+    # world-frame ω: the rotation vector of R(t+h) R(t-h)ᵀ over 2h
+    relative = np.einsum("nij,nkj->nik", plus.R, minus.R)
+    omega = Rotation.from_matrix(relative).as_rotvec() / (2 * h)
+    np.testing.assert_allclose(now.omega, omega, atol=1e-8)
+    np.testing.assert_allclose(now.omega_dot, (plus.omega - minus.omega) / (2 * h), atol=1e-8)
+    # and Ṙ Rᵀ = S(ω)
+    R_dot = (plus.R - minus.R) / (2 * h)
+    np.testing.assert_allclose(_vee(R_dot @ np.swapaxes(now.R, 1, 2)), now.omega, atol=1e-8)
+
+
+def test_waypoints_pass_through_their_positions_and_attitudes():
+    section = yaml.safe_load((SCENARIOS / "waypoints_demo.yaml").read_text())["trajectory"]
+    trajectory = trajectory_from_config(section, R0)
+    for waypoint in section["waypoints"]:
+        sample = trajectory.sample(waypoint["time_s"])
+        np.testing.assert_allclose(sample.p, waypoint["position_m"], atol=1e-12)
+        R = rotation_from_rpy(np.deg2rad(waypoint["rpy_deg"]))
+        np.testing.assert_allclose(sample.R, R, atol=1e-12)
+        np.testing.assert_allclose(sample.omega, 0.0, atol=1e-12)
+    turns = [
+        np.degrees(np.linalg.norm(Rotation.from_matrix(a.T @ b).as_rotvec()))
+        for a, b in zip(trajectory.rotations[:-1], trajectory.rotations[1:], strict=True)
+    ]
+    assert all(10.0 < turn < 30.0 for turn in turns)
+
+
+def test_waypoints_without_times_are_spread_over_the_duration():
+    trajectory = trajectory_from_config(
+        {
+            "type": "waypoints",
+            "duration_s": 12.0,
+            "waypoints": [
+                {"position_m": [0, 0, 0]},
+                {"position_m": [1, 0, 0]},
+                {"position_m": [1, 1, 0]},
+            ],
+        },
+        R0,
+    )
+    np.testing.assert_allclose(trajectory.times, [0.0, 6.0, 12.0])
+    np.testing.assert_allclose(trajectory.sample(6.0).p, [1, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(trajectory.sample(3.0).R, R0, atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["paper_arc.yaml", "straight_line.yaml"])
+def test_arc_and_line_hold_the_initial_orientation(kind):
+    samples = _scenario(kind).sample_many(np.linspace(-1.0, 31.0, 50))
+    np.testing.assert_array_equal(samples.R, np.broadcast_to(R0, (50, 3, 3)))
+    np.testing.assert_array_equal(samples.omega, 0.0)
+
+
+def test_quintic_time_law_also_starts_and_ends_with_zero_acceleration():
+    arc = trajectory_from_config({**ARC, "time_law": "quintic"}, R0)
+    for t in (0.0, 30.0):
+        np.testing.assert_allclose(arc.sample(t).a, 0.0, atol=1e-12)
+    np.testing.assert_allclose(arc.sample(30.0).p, B, atol=1e-12)
+
+
+def test_sample_matches_sample_many(trajectory):
+    ts = np.linspace(-1.0, trajectory.duration + 1.0, 7)
+    many = trajectory.sample_many(ts)
+    for i, t in enumerate(ts):
+        one = trajectory.sample(t)
+        for name in ("p", "v", "a", "R", "omega", "omega_dot"):
+            np.testing.assert_allclose(getattr(one, name), getattr(many, name)[i], atol=1e-15)
+
+
+def _waypoints(*times):
+    return {
+        "type": "waypoints",
+        "waypoints": [
+            {"position_m": [float(k), 0.0, 0.0], "time_s": t} for k, t in enumerate(times)
+        ],
+    }
+
+
+@pytest.mark.parametrize(
+    ("cfg", "named"),
+    [
+        ({**ARC, "speed": 1.0}, "trajectory.speed"),
+        ({k: v for k, v in ARC.items() if k != "duration_s"}, "trajectory.duration_s"),
+        ({**ARC, "duration_s": -3.0}, "trajectory.duration_s"),
+        ({**ARC, "duration_s": "long"}, "trajectory.duration_s"),
+        ({**ARC, "start_m": [0.0, 1.0]}, "trajectory.start_m"),
+        ({**ARC, "end_m": [0.0, 1.0, float("nan")]}, "trajectory.end_m"),
+        ({**ARC, "time_law": "linear"}, "trajectory.time_law"),
+        ({**ARC, "type": "spiral"}, "trajectory.type"),
+        ({**ARC, "centre_m": A.tolist()}, "trajectory.centre_m"),
+        ({**ARC, "centre_m": (2 * A - B).tolist()}, "trajectory.centre_m"),
+        ({**ARC, "type": "line"}, "trajectory.centre_m"),
+        (_waypoints(0.0), "trajectory.waypoints"),
+        (_waypoints(0.0, 5.0, 5.0), r"trajectory.waypoints\[2\].time_s"),
+        (_waypoints(1.0, 5.0), r"trajectory.waypoints\[0\].time_s"),
+        ({**_waypoints(0.0, 5.0), "duration_s": 6.0}, "trajectory.duration_s"),
+        ({"type": "waypoints", "waypoints": [{"position_m": [0, 0, 0]}] * 2}, "duration_s"),
+        (
+            {"type": "waypoints", "waypoints": [{"position_m": [0, 0, 0], "yaw": 1}] * 2},
+            r"trajectory.waypoints\[0\].yaw",
+        ),
+        ({**_waypoints(0.0, 5.0), "start_m": [0, 0, 0]}, "trajectory.start_m"),
+        ("arc", "trajectory"),
+    ],
+)
+def test_bad_config_is_refused_naming_the_key(cfg, named):
+    with pytest.raises(ScenarioError, match=named) as caught:
+        trajectory_from_config(cfg, R0, source="bad.yaml")
+    assert str(caught.value).startswith("bad.yaml: ")
+
+
+def test_initial_rotation_must_be_a_rotation():
+    with pytest.raises(ScenarioError, match="R0"):
+        trajectory_from_config(ARC, np.diag([1.0, 1.0, -1.0]))

@@ -1,0 +1,182 @@
+"""The closed loop planner -> controller -> plant in one process, without ROS (MATH.md 8b).
+
+Each control period k (t_k = k·dt): the sensors measure the plant, the planner answers with the
+reference stamped t_k, the controller with τ stamped t_k, and the plant integrates to t_{k+1} with
+τ held. This is exactly the lockstep protocol of the node graph (ARCHITECTURE.md 4), so the graph
+and this loop give the same numbers. The article's four cases (ARCHITECTURE.md 6) are named in
+CASES.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from uvms_analysis.metrics import RunRecord, compute_metrics
+from uvms_controller.interface import Controller
+from uvms_controller.joint_smc import JointSmcGains, JointSpaceSmc
+from uvms_controller.task_smc import TaskSmcGains, TaskSpaceSmc
+from uvms_model.paths import config_dir
+from uvms_model.scenario import Scenario
+from uvms_planner.priority import PlannerConfig, TaskPriorityPlanner
+from uvms_planner.trajectory import trajectory_from_config
+from uvms_plant.simulator import PlantSimulator
+
+
+@dataclass(frozen=True)
+class Case:
+    """One of the article's cases: the planner's method and error feedback, and the controller."""
+
+    method: str
+    feedback: str
+    controller: str
+
+
+CASES: Mapping[str, Case] = {
+    "pse_c1": Case("pse", "measured", "c1"),
+    "wpse_c1": Case("wpse", "measured", "c1"),
+    "proposed_c1": Case("proposed", "measured", "c1"),
+    "proposed_c2": Case("proposed", "integrated", "c2"),
+}
+
+
+def ros_parameters(path: Path, node: str) -> dict[str, Any]:
+    """The ``ros__parameters`` block of ``node`` in a ROS 2 parameter file."""
+    data = yaml.safe_load(path.read_text())
+    try:
+        return dict(data[node]["ros__parameters"])
+    except (KeyError, TypeError):
+        raise ValueError(f"{path}: no '{node}: ros__parameters:' block") from None
+
+
+def build_controller(
+    scenario: Scenario, controller: str, params: Mapping[str, Any] | None = None
+) -> Controller:
+    """c1 or c2 on the scenario's nominal model, at its control period."""
+    params = params or ros_parameters(
+        config_dir() / "params" / "controller.yaml", "uvms_controller"
+    )
+    nominal = scenario.nominal_description()
+    nv = 6 + nominal.n_joints
+    limit = np.concatenate([params["wrench_limit"], params["effort_limit"]])
+    dt = scenario.control_period_s
+    if controller == "c1":
+        return TaskSpaceSmc(nominal, TaskSmcGains.from_config(params["c1"], nv), dt, limit)
+    if controller == "c2":
+        return JointSpaceSmc(nominal, JointSmcGains.from_config(params["c2"], nv), dt, limit)
+    raise ValueError(f"unknown controller {controller!r}: expected c1 or c2")
+
+
+def build_planner(
+    scenario: Scenario, case: Case, params: Mapping[str, Any] | None = None
+) -> TaskPriorityPlanner:
+    """The task-priority planner of a case on the scenario's EE path."""
+    params = dict(
+        params or ros_parameters(config_dir() / "params" / "planner.yaml", "uvms_planner")
+    )
+    params.update(method=case.method, feedback=case.feedback)
+    config = PlannerConfig.from_params(params)
+    planner = TaskPriorityPlanner(scenario.description, config, scenario.control_period_s)
+    _, R0 = planner.kinematics.ee_pose(scenario.initial_state.q_pin)
+    planner.set_trajectory(trajectory_from_config(dict(scenario.trajectory), R0))
+    return planner
+
+
+@dataclass
+class ClosedLoopResult:
+    """Time series (one row per control period) and the metrics of one run."""
+
+    case: str
+    scenario: str
+    series: dict[str, np.ndarray]
+    metrics: dict[str, Any] = field(default_factory=dict)
+
+
+def run_case(
+    scenario: Scenario,
+    case_name: str,
+    *,
+    progress: Callable[[float, float], None] | None = None,
+    controller_params: Mapping[str, Any] | None = None,
+    planner_params: Mapping[str, Any] | None = None,
+) -> ClosedLoopResult:
+    """Run one case of the scenario; ``progress(t, duration)`` runs once per simulated second."""
+    if case_name not in CASES:
+        raise ValueError(f"unknown case {case_name!r}: expected one of {', '.join(CASES)}")
+    case = CASES[case_name]
+    plant = PlantSimulator.from_scenario(scenario)
+    planner = build_planner(scenario, case, planner_params)
+    controller = build_controller(scenario, case.controller, controller_params)
+    planner.reset(plant.measure())
+    controller.reset()
+    dt, steps = scenario.control_period_s, scenario.steps
+    rows: dict[str, list[np.ndarray]] = {}
+
+    def log(**values: Any) -> None:
+        for key, value in values.items():
+            rows.setdefault(key, []).append(np.asarray(value, dtype=float))
+
+    wall0 = time.perf_counter()
+    for k in range(steps + 1):
+        t = k * dt
+        measured = plant.measure()
+        plan = planner.update(t, measured)
+        control = controller.update(measured, plan.reference)
+        true = plant.state
+        p_ee, R_ee = plant.kinematics.ee_pose(true.q_pin)
+        applied = plant.actuate(control.tau)
+        log(
+            t=t,
+            p=true.p,
+            quat=true.quat,
+            q=true.q,
+            zeta=true.zeta,
+            p_ee=p_ee,
+            R_ee=R_ee,
+            p_d=plan.reference.p_d,
+            R_d=plan.reference.R_d,
+            zeta_r=plan.reference.zeta_r,
+            tau=control.tau,
+            tau_applied=applied.tau,
+            thrust=applied.thrust,
+            thruster_saturated=np.any(applied.thruster_saturated),
+            sliding=control.sliding,
+            valid=control.valid,
+            internals=np.array(list(plan.internals.values())),
+        )
+        if k == steps:
+            break
+        plant.advance(control.tau, dt)
+        if progress is not None and k % round(1.0 / dt) == 0:
+            progress(t, scenario.duration_s)
+    wall = time.perf_counter() - wall0
+    series = {key: np.array(value) for key, value in rows.items()}
+    record = RunRecord(
+        t=series["t"],
+        p_ee=series["p_ee"],
+        R_ee=series["R_ee"],
+        p_d=series["p_d"],
+        R_d=series["R_d"],
+        quat=series["quat"],
+        zeta=series["zeta"],
+        q=series["q"],
+        tau=series["tau"],
+        thruster_saturated=series["thruster_saturated"].astype(bool),
+    )
+    description = scenario.description
+    metrics = {
+        "case": case_name,
+        "scenario": scenario.name,
+        **compute_metrics(record, description.q_min, description.q_max, dt),
+        "wall_time_s": wall,
+        "real_time_factor": scenario.duration_s / wall if wall > 0 else None,
+        "missed_steps": int(np.count_nonzero(series["valid"] == 0)),
+        "internals_names": list(plan.internals),
+    }
+    return ClosedLoopResult(case_name, scenario.name, series, metrics)

@@ -1,0 +1,128 @@
+"""c1: the task-space outer-loop sliding-mode controller (MATH.md 3.1-3.5, seed eqs. (5)-(21)).
+
+EE error e = [p_d − p; e_o(R, R_d)] (NED; e_o the rotation-matrix error of MATH.md 1.2), outer PI
+loop ẋ_c = ẋ_d + K_P e + K_I ∫e and the sliding variable s = ẋ_c − J ζ (S15)-(S16). With the
+nominal model (M̂, n̂: every dynamic parameter off by the configured error, no payload or current):
+
+    Λ̂ = (J M̂⁻¹ Jᵀ)⁻¹,   μ̂ = Λ̂ (J M̂⁻¹ n̂ − J̇ ζ)                               (S10)-(S11)
+    F  = Λ̂ (ẍ_c + K_s s + Γ sat(s/Φ)) + μ̂                                      (S13), (S17)
+    τ  = Jᵀ F + N_d τ_0,   N_d = I − Jᵀ Λ̂ J M̂⁻¹                                    (S9)
+    τ_0 = M̂ (ζ̇_r + K_N ẽ + K_NI ∫ẽ + Γ_N sat(ẽ/Φ_N)) + n̂,   ẽ = ζ_r − ζ          (3.4, 3.8)
+
+so that the task-space closed loop is ṡ = −K_s s − Γ sat(s/Φ) + Λ̂⁻¹Δ_x (S14) and the planner's
+secondary motions are tracked in the dynamically consistent null space.
+
+Choice (documented deviation from MATH.md 3.6): K_s, Γ and the null-space gains are given per unit
+of task-space (joint-space) inertia, i.e. premultiplied by Λ̂ (M̂), in s⁻¹ and m/s², rad/s². The
+task-space mobility J M⁻¹ Jᵀ of this UVMS spans more than two orders of magnitude (eigenvalues
+0.025 to 6.3 at the start of the article's scenario), and a discrete-time loop at 100 Hz is
+stable only if gain·dt·mobility stays below 1 in every direction (MATH.md 3.8). Scaled by Λ̂ the
+condition reads (K_s + Γ/Φ)·dt < 1-2, one number for all directions. The reaching condition of
+(S21) becomes Γ_i > |(Λ̂⁻¹Δ_x)_i|. ẍ_c and ζ̇_r come from filtered differentiation
+(interface.FilteredDifferentiator).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from uvms_model.description import UvmsDescription
+from uvms_model.dynamics import Dynamics
+from uvms_model.frames import orientation_error
+from uvms_model.kinematics import Kinematics
+from uvms_model.state import UvmsState
+
+from .gains import read_gains
+from .interface import Controller, ControlReference, FilteredDifferentiator, boundary_layer
+
+
+@dataclass(frozen=True)
+class TaskSmcGains:
+    """Gains of c1. Task-space vectors (6,) are [x y z | rot x y z]; joint-space (6+n,) are ζ.
+
+    k_p, k_i: outer PI loop [s⁻¹, s⁻²]; integral_limit [m s, rad s]; k_s [s⁻¹];
+    gamma [m/s², rad/s²]; phi: boundary layer [m/s, rad/s]; k_n [s⁻¹], k_ni [s⁻²], gamma_n, phi_n,
+    null_integral_limit: null-space tracking of ζ_r; filter_time_constant_s: T_f of the
+    differentiators.
+    """
+
+    k_p: np.ndarray
+    k_i: np.ndarray
+    integral_limit: np.ndarray
+    k_s: np.ndarray
+    gamma: np.ndarray
+    phi: np.ndarray
+    k_n: np.ndarray
+    k_ni: np.ndarray
+    gamma_n: np.ndarray
+    phi_n: np.ndarray
+    null_integral_limit: np.ndarray
+    filter_time_constant_s: float
+
+    @classmethod
+    def from_config(cls, config: Mapping[str, Any], nv: int, where: str = "c1") -> TaskSmcGains:
+        """Read from a mapping (the ``c1`` block of config/params/controller.yaml)."""
+        task = ("k_p", "k_i", "integral_limit", "k_s", "gamma", "phi")
+        joint = ("k_n", "k_ni", "gamma_n", "phi_n", "null_integral_limit")
+        sizes = {**dict.fromkeys(task, 6), **dict.fromkeys(joint, nv)}
+        return cls(**read_gains(cls, config, sizes, where))
+
+
+class TaskSpaceSmc(Controller):
+    """c1 at the control period dt [s] on a nominal model (the description it is given)."""
+
+    def __init__(
+        self, nominal: UvmsDescription, gains: TaskSmcGains, dt: float, tau_limit: np.ndarray
+    ):
+        super().__init__(tau_limit, n_sliding=6)
+        self.gains, self.dt = gains, dt
+        self._kinematics = Kinematics(nominal)
+        self._dynamics = Dynamics(nominal)
+        self._nv = self._dynamics.nv
+        self._v_d_rate = FilteredDifferentiator(dt, gains.filter_time_constant_s)
+        self._zeta_r_rate = FilteredDifferentiator(dt, gains.filter_time_constant_s)
+        self.reset()
+
+    def reset(self) -> None:
+        self._e_int = np.zeros(6)
+        self._null_int = np.zeros(self._nv)
+        self._v_d_rate.reset()
+        self._zeta_r_rate.reset()
+
+    def _compute(
+        self, state: UvmsState, reference: ControlReference
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        g, dt = self.gains, self.dt
+        q_pin, zeta = state.q_pin, state.zeta
+        ee = self._kinematics.evaluate(q_pin, zeta)
+        e = np.concatenate([reference.p_d - ee.p, orientation_error(ee.R, reference.R_d)])
+        e_dot = reference.v_d - ee.twist
+        self._e_int = np.clip(self._e_int + e * dt, -g.integral_limit, g.integral_limit)
+        s = e_dot + g.k_p * e + g.k_i * self._e_int
+        a_c = self._v_d_rate.update(reference.v_d) + g.k_p * e_dot + g.k_i * e
+
+        M, n = self._dynamics.terms(q_pin, zeta)
+        M_inv = np.linalg.inv(M)
+        J = ee.J
+        JM_inv = J @ M_inv
+        Lam = np.linalg.inv(JM_inv @ J.T)
+        mu = Lam @ (JM_inv @ n - ee.Jdot_zeta)
+        F = Lam @ (a_c + g.k_s * s + g.gamma * boundary_layer(s, g.phi)) + mu
+
+        zeta_err = reference.zeta_r - zeta
+        lim = g.null_integral_limit
+        self._null_int = np.clip(self._null_int + zeta_err * dt, -lim, lim)
+        zeta_r_dot = self._zeta_r_rate.update(reference.zeta_r)
+        accel_0 = (
+            zeta_r_dot
+            + g.k_n * zeta_err
+            + g.k_ni * self._null_int
+            + g.gamma_n * boundary_layer(zeta_err, g.phi_n)
+        )
+        tau_0 = M @ accel_0 + n
+        N_d = np.eye(self._nv) - J.T @ Lam @ JM_inv
+        return J.T @ F + N_d @ tau_0, s, e

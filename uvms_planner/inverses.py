@@ -1,0 +1,84 @@
+"""Generalised inverses of task Jacobians for task-priority redundancy resolution (MATH.md §4.1).
+
+J is an (m, N) task Jacobian acting on ζ = [ν; q̇] (N = 9 for the 6-DOF vehicle and 3 joints);
+the inverses are (N, m). A diagonal weight W is given as its diagonal, a positive (N,) vector.
+
+* pinv: J⁺ = Jᵀ(JJᵀ)⁻¹ (SVD based, also defined at rank loss);
+* weighted_pinv: J_W⁺ = W⁻¹Jᵀ(JW⁻¹Jᵀ)⁻¹, computed as W^-1/2 (J W^-1/2)⁺;
+* damped_pinv: J^# = W⁻¹Jᵀ(JW⁻¹Jᵀ + λ²I)⁻¹ from the SVD U Σ Vᵀ of J W^-1/2 as
+  W^-1/2 V diag(σ_i / (σ_i² + λ²)) Uᵀ, with the variable damping λ² of variable_damping;
+* null_space_projector: I - J#J.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+DEFAULT_EPSILON = 0.05
+DEFAULT_LAMBDA_MAX = 0.05
+
+
+class WeightError(ValueError):
+    """A weight vector is not a positive, finite diagonal of the right length."""
+
+
+def pinv(J: np.ndarray) -> np.ndarray:
+    """Moore-Penrose pseudoinverse J⁺: (m, N) -> (N, m)."""
+    return np.linalg.pinv(J)
+
+
+def weighted_pinv(J: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """J_W⁺ = W⁻¹Jᵀ(JW⁻¹Jᵀ)⁻¹ for W = diag(weights): J (m, N), weights (N,) -> (N, m)."""
+    scale = _inverse_sqrt(weights, J.shape[1])
+    return scale[:, None] * np.linalg.pinv(J * scale)
+
+
+def variable_damping(
+    sigma_min: float, epsilon: float = DEFAULT_EPSILON, lambda_max: float = DEFAULT_LAMBDA_MAX
+) -> float:
+    """λ² = 0 if σ_min >= ε, else (1 - (σ_min/ε)²) λ_max² (MATH §4.1)."""
+    if sigma_min >= epsilon:
+        return 0.0
+    return (1.0 - (sigma_min / epsilon) ** 2) * lambda_max**2
+
+
+def damped_pinv(
+    J: np.ndarray,
+    weights: np.ndarray | None = None,
+    epsilon: float = DEFAULT_EPSILON,
+    lambda_max: float = DEFAULT_LAMBDA_MAX,
+) -> np.ndarray:
+    """Damped least-squares inverse J^# with variable damping: J (m, N), weights (N,) -> (N, m).
+
+    Without weights W = I. σ_min is the smallest singular value of J W^-1/2. Every gain
+    σ_i/(σ_i² + λ²) is at most 1/ε (for any λ_max > 0), so ‖J^#‖₂ <= max(W^-1/2)/ε even at a
+    singular J; a zero singular value gets gain 0.
+    """
+    if weights is None:
+        scale = None
+        A = J
+    else:
+        scale = _inverse_sqrt(weights, J.shape[1])
+        A = J * scale
+    U, sigma, Vt = np.linalg.svd(A, full_matrices=False)
+    damping_sq = variable_damping(float(sigma[-1]), epsilon, lambda_max)
+    denominator = sigma * sigma + damping_sq
+    if denominator[-1] > 0.0:  # the smallest: σ is sorted in descending order
+        gain = sigma / denominator
+    else:  # σ_min = 0 without damping (λ_max = 0): the pseudoinverse's gain 0
+        gain = np.divide(sigma, denominator, out=np.zeros_like(sigma), where=denominator > 0.0)
+    inverse = (Vt.T * gain) @ U.T
+    return inverse if scale is None else scale[:, None] * inverse
+
+
+def null_space_projector(J: np.ndarray, J_inverse: np.ndarray) -> np.ndarray:
+    """I - J#J for J (m, N) and any generalised inverse J# (N, m) -> (N, N)."""
+    return np.eye(J.shape[1]) - J_inverse @ J
+
+
+def _inverse_sqrt(weights: np.ndarray, n: int) -> np.ndarray:
+    weights = np.asarray(weights, dtype=float)
+    # min > 0 and max < inf also fail for NaN entries
+    if weights.shape != (n,) or not (weights.min() > 0.0 and weights.max() < np.inf):
+        raise WeightError(f"weights must be {n} positive finite numbers, got {weights}")
+    return 1.0 / np.sqrt(weights)

@@ -1,0 +1,263 @@
+"""The task-priority motion planner: ζ_r from the EE path and the UVMS state (MATH.md 4, 6).
+
+Three redundancy resolutions, chosen by ``method``:
+
+* ``pse``: ζ_r = J^#(ẋ_d + K_p e) (MATH.md 6.1), J^# the damped pseudoinverse;
+* ``wpse``: the same with a constant weight W = blockdiag(w_v I_6, w_m I_n) (MATH.md 6.2);
+* ``proposed``: the networked-fuzzy weighted task priority (S29)-(S30)
+
+      ζ_r = J_W^#(ẋ_d + K_p e) + (I − J_W^# J) [α_JL J_JL^#(K_JL σ̃_JL) + α_VA J_VA^#(K_VA σ̃_VA)]
+
+  with the joint-limit task of q2, q3 and the vehicle-pitch task in the null space of the EE task,
+  α_JL, α_VA, β from the fuzzy network (MATH.md 5), W = W_JL(q, q̇) · W_coord(β) (MATH.md 4.6).
+
+J is the 6×(6+n) EE Jacobian (NED twist), e = [p_d − p; e_o(R, R_d)]. The damping of J^# varies
+near singularities (MATH.md 4.1). ζ_r is scaled down uniformly when it exceeds the velocity limits.
+
+``feedback`` picks where e (and J, the fuzzy inputs) come from: ``measured`` (the c1 cases: the
+measured state closes the kinematic error through the dynamics) or ``integrated`` (the decoupled
+proposed_c2 case: the planner integrates its own reference (η_r, q_r) = ∫ζ_r). Either way the
+integrated reference is what the planner publishes as η_r, q_r. For a vehicle whose thrusters span
+only r < 6 body directions, the vehicle columns are restricted to those directions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from uvms_controller.interface import ControlReference
+from uvms_model.description import UvmsDescription
+from uvms_model.frames import orientation_error, rotation_from_quaternion, rpy_from_rotation
+from uvms_model.kinematics import Kinematics
+from uvms_model.paths import config_dir
+from uvms_model.state import UvmsState
+
+from .fuzzy import MEMBERSHIP_NAMES, RULE_NAMES, FuzzyNetwork
+from .inverses import damped_pinv
+from .tasks import JointLimitTask, VehiclePitchTask
+from .trajectory import Trajectory
+from .weighting import ActuatedSubspace, coordination_weights, joint_limit_weights
+
+METHODS = ("pse", "wpse", "proposed")
+FEEDBACKS = ("measured", "integrated")
+
+
+class PlannerConfigError(ValueError):
+    """A planner parameter is missing, unknown or out of range."""
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Planner parameters (config/params/planner.yaml); gains in s⁻¹, limits in m/s and rad/s."""
+
+    method: str
+    feedback: str
+    k_p: np.ndarray
+    k_jl: float
+    k_va: float
+    wpse_vehicle_weight: float
+    beta_source: str
+    beta_0: float
+    c_beta: float
+    epsilon_w: float
+    dls_epsilon: float
+    dls_lambda_max: float
+    jl_rate_band: float
+    max_joint_rate: float
+    max_vehicle_linear: float
+    max_vehicle_angular: float
+    fuzzy_network: str
+    fuzzy_filter_time_constant_s: float
+
+    @classmethod
+    def from_params(cls, params: Mapping[str, Any]) -> PlannerConfig:
+        """Validate a flat parameter mapping (the ``ros__parameters`` of uvms_planner)."""
+        names = list(cls.__dataclass_fields__)
+        unknown = sorted(set(params) - set(names))
+        if unknown:
+            raise PlannerConfigError(f"planner: unknown parameter '{unknown[0]}'")
+        missing = [n for n in names if n not in params]
+        if missing:
+            raise PlannerConfigError(f"planner: missing parameter '{missing[0]}'")
+        values = dict(params)
+        choices = {"method": METHODS, "feedback": FEEDBACKS, "beta_source": ("network", "rule")}
+        for key, allowed in choices.items():
+            if values[key] not in allowed:
+                raise PlannerConfigError(
+                    f"planner: {key} must be one of {', '.join(allowed)}, got {values[key]!r}"
+                )
+        k_p = np.asarray(values["k_p"], dtype=float)
+        if k_p.shape != (6,) or not np.all(np.isfinite(k_p)) or np.any(k_p < 0):
+            raise PlannerConfigError(f"planner: k_p must be 6 finite numbers >= 0, got {k_p}")
+        values["k_p"] = k_p
+        for key in names:
+            if key in ("method", "feedback", "beta_source", "fuzzy_network", "k_p"):
+                continue
+            value = values[key]
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise PlannerConfigError(f"planner: {key} must be a number, got {value!r}")
+            if not np.isfinite(value) or value < 0:
+                raise PlannerConfigError(f"planner: {key} must be finite and >= 0, got {value}")
+            values[key] = float(value)
+        for key in ("beta_0", "c_beta"):
+            if values[key] > 1:
+                raise PlannerConfigError(f"planner: {key} must be in [0, 1], got {values[key]}")
+        for key in ("wpse_vehicle_weight", "epsilon_w", "dls_epsilon"):
+            if values[key] == 0:
+                raise PlannerConfigError(f"planner: {key} must be > 0")
+        return cls(**values)
+
+
+@dataclass(frozen=True)
+class PlannerOutput:
+    """The reference for the controller and the planner's internals (names -> values)."""
+
+    reference: ControlReference
+    internals: dict[str, float]
+
+
+class TaskPriorityPlanner:
+    """The planner of one description at the control period dt [s]."""
+
+    def __init__(self, description: UvmsDescription, config: PlannerConfig, dt: float):
+        self.description, self.config, self.dt = description, config, dt
+        self.kinematics = Kinematics(description)
+        n = description.n_joints
+        self.nv = 6 + n
+        path = Path(config.fuzzy_network)
+        self.network = FuzzyNetwork.from_file(path if path.is_absolute() else config_dir() / path)
+        self.joint_limit_task = JointLimitTask(description.q_min, description.q_max, (1, 2))
+        self.pitch_task = VehiclePitchTask(n)
+        # ζ = S ζ_a: the vehicle moves only along the directions its thrusters span.
+        self._actuated = ActuatedSubspace.from_allocation(description.thruster_matrix, n)
+        self._full_rank = self._actuated.S.shape[1] == self.nv
+        self._wpse_weights = np.r_[np.full(6, config.wpse_vehicle_weight), np.ones(n)]
+        self._limits = np.r_[
+            np.full(3, config.max_vehicle_linear),
+            np.full(3, config.max_vehicle_angular),
+            np.full(n, config.max_joint_rate),
+        ]
+        self._trajectory: Trajectory | None = None
+        self.reset(UvmsState.from_eta(np.zeros(6), np.zeros(n)))
+
+    def set_trajectory(self, trajectory: Trajectory) -> None:
+        """The EE path to follow (times in the planner's clock)."""
+        self._trajectory = trajectory
+
+    def reset(self, state: UvmsState) -> None:
+        """Start the integrated reference at ``state``; forget filters."""
+        self._p_r, self._quat_r, self._q_r = state.p.copy(), state.quat.copy(), state.q.copy()
+        self._zeta_r = np.zeros(self.nv)
+        self._gains: np.ndarray | None = None
+
+    def _inverse(self, J: np.ndarray, weights: np.ndarray | None) -> np.ndarray:
+        """J^# (nv, 6) on the actuated coordinates, damped near singularities."""
+        c = self.config
+        if self._full_rank:
+            return damped_pinv(J, weights, c.dls_epsilon, c.dls_lambda_max)
+        a = self._actuated
+        w = None if weights is None else a.restrict_weights(weights)
+        return a.S @ damped_pinv(a.restrict_jacobian(J), w, c.dls_epsilon, c.dls_lambda_max)
+
+    def _fuzzy_gains(self, q: np.ndarray, theta: float) -> tuple[np.ndarray, Any]:
+        """[α_JL, α_VA, β] through the first-order output filter, and the raw evaluation."""
+        d = self.joint_limit_task.distances(q)
+        out = self.network.evaluate(float(d[0]), float(d[1]), theta)
+        raw = np.array([out.alpha_jl, out.alpha_va, out.beta], dtype=float)
+        if self.config.beta_source == "rule":
+            c = self.config
+            raw[2] = c.beta_0 + (1.0 - c.beta_0) * max(raw[0], raw[1]) * c.c_beta
+        if self._gains is None:
+            self._gains = raw
+        else:
+            T = self.config.fuzzy_filter_time_constant_s
+            self._gains = self._gains + self.dt / (T + self.dt) * (raw - self._gains)
+        return self._gains, out
+
+    def update(self, t: float, measured: UvmsState) -> PlannerOutput:
+        """ζ_r and the reference at time t [s] (the stamp of ``measured``)."""
+        if self._trajectory is None:
+            raise RuntimeError("planner: no trajectory set")
+        c = self.config
+        sample = self._trajectory.sample(t)
+        if c.feedback == "measured":
+            q, quat, p, q_dot = measured.q, measured.quat, measured.p, measured.q_dot
+        else:
+            q, quat, p, q_dot = self._q_r, self._quat_r, self._p_r, self._zeta_r[6:]
+        q_pin = np.concatenate([p, quat, q])
+        p_ee, R_ee = self.kinematics.ee_pose(q_pin)
+        J = self.kinematics.ee_jacobian(q_pin)
+        e = np.concatenate([sample.p - p_ee, orientation_error(R_ee, sample.R)])
+        v_d = np.concatenate([sample.v, sample.omega])
+        task_rate = v_d + c.k_p * e
+        internals: dict[str, float] = {
+            f"e_{k}": float(v) for k, v in zip("xyzabc", e, strict=True)
+        }
+
+        if c.method == "pse":
+            zeta_r = self._inverse(J, None) @ task_rate
+        elif c.method == "wpse":
+            zeta_r = self._inverse(J, self._wpse_weights) @ task_rate
+        else:
+            eta = np.concatenate([p, rpy_from_rotation(rotation_from_quaternion(quat))])
+            gains, fuzzy = self._fuzzy_gains(q, float(eta[4]))
+            alpha_jl, alpha_va, beta = gains
+            weights = joint_limit_weights(
+                q, q_dot, self.description.q_min, self.description.q_max, c.jl_rate_band
+            ) * coordination_weights(beta, self.description.n_joints, c.epsilon_w)
+            J_w = self._inverse(J, weights)
+            null = np.eye(self.nv) - J_w @ J
+            jl = self.joint_limit_task
+            va = self.pitch_task
+            sigma_jl, sigma_va = jl.error(eta, q), va.error(eta, q)
+            secondary = alpha_jl * jl.jacobian(eta, q).T @ (c.k_jl * sigma_jl)
+            secondary += alpha_va * va.jacobian(eta, q).T @ (c.k_va * sigma_va)
+            zeta_r = J_w @ task_rate + null @ secondary
+            internals.update(
+                {
+                    f"mu_{name}": float(v)
+                    for name, v in zip(MEMBERSHIP_NAMES, fuzzy.memberships, strict=True)
+                }
+            )
+            internals.update(
+                {
+                    f"rule_{name}": float(v)
+                    for name, v in zip(RULE_NAMES, fuzzy.rule_activations, strict=True)
+                }
+            )
+            internals.update(
+                alpha_jl=float(alpha_jl),
+                alpha_va=float(alpha_va),
+                beta=float(beta),
+                sigma_jl_q2=float(sigma_jl[0]),
+                sigma_jl_q3=float(sigma_jl[1]),
+                sigma_va_pitch=float(sigma_va[0]),
+            )
+        scale = np.max(np.abs(zeta_r) / self._limits)
+        if scale > 1.0:
+            zeta_r = zeta_r / scale
+        internals["velocity_scale"] = float(min(1.0, 1.0 / scale) if scale > 0 else 1.0)
+        self._zeta_r = zeta_r
+        reference = ControlReference(
+            zeta_r=zeta_r.copy(),
+            p_r=self._p_r.copy(),
+            quat_r=self._quat_r.copy(),
+            q_r=self._q_r.copy(),
+            p_d=sample.p.copy(),
+            R_d=sample.R.copy(),
+            v_d=v_d,
+        )
+        self._integrate(zeta_r)
+        return PlannerOutput(reference, internals)
+
+    def _integrate(self, zeta_r: np.ndarray) -> None:
+        """(η_r, q_r) ← (η_r, q_r) ⊕ ζ_r dt on the free-flyer manifold (exact for constant ζ_r)."""
+        q_pin = np.concatenate([self._p_r, self._quat_r, self._q_r])
+        q_pin = pin.integrate(self.kinematics.model, q_pin, zeta_r * self.dt)
+        self._p_r, self._quat_r, self._q_r = q_pin[:3], q_pin[3:7], q_pin[7:]

@@ -1,0 +1,351 @@
+"""Desired end-effector trajectories x_d(t) of a scenario (MATH.md §7.1).
+
+Everything is in the NED world frame (`map_ned`): position p [m], velocity v [m/s], acceleration
+a [m/s²], orientation R = R_E^I (EE -> world), angular velocity ω and its derivative ω̇ [rad/s,
+rad/s²] expressed in the world frame (the ω of the geometric Jacobian J_w, MATH §1.2). Time t [s]
+runs from 0 to the duration T; before 0 the start is held and after T the end, with zero
+velocity and acceleration.
+
+Kinds, built from the `trajectory:` section of a scenario YAML by trajectory_from_config:
+
+* `arc` (MATH §7.1): circle arc from start A to end B about centre c, cubic (or quintic) time law
+  s(t), radius blended r(s) = (1 - s)|A - c| + s|B - c| so that both endpoints are exact; analytic
+  p, ṗ, p̈; orientation held at the initial EE rotation R0.
+* `line`: straight segment A -> B with the same time laws; orientation held at R0.
+* `waypoints`: a clamped cubic spline through waypoint positions at their times (C², zero velocity
+  at both ends); orientation by SLERP between consecutive waypoint attitudes (ZYX roll-pitch-yaw in
+  degrees) with the time law applied per segment, so ω is exact and vanishes at every waypoint.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, NoReturn
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy.spatial.transform import Rotation
+
+from uvms_model.frames import rotation_from_rpy
+from uvms_model.scenario import ScenarioError
+
+TIME_LAWS = ("cubic", "quintic")
+
+
+@dataclass(frozen=True)
+class TrajectorySample:
+    """Desired EE state at one time: p, v, a, omega, omega_dot (3,), R (3, 3).
+
+    From sample_many every field carries a leading time axis: (N, 3) and (N, 3, 3).
+    """
+
+    p: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    R: np.ndarray
+    omega: np.ndarray
+    omega_dot: np.ndarray
+
+
+def time_law(kind: str, t: np.ndarray, duration: float) -> tuple[np.ndarray, ...]:
+    """Path parameter s(t) ∈ [0, 1] and its time derivatives ṡ, s̈, each of the shape of t.
+
+    cubic: s = 3τ² - 2τ³; quintic: s = 10τ³ - 15τ⁴ + 6τ⁵, τ = t / T clipped to [0, 1]; ṡ = s̈ = 0
+    outside [0, T].
+    """
+    tau = np.clip(t / duration, 0.0, 1.0)
+    inside = (t >= 0.0) & (t <= duration)
+    if kind == "cubic":
+        s = tau**2 * (3.0 - 2.0 * tau)
+        s_dot = 6.0 * tau * (1.0 - tau) / duration
+        s_ddot = (6.0 - 12.0 * tau) / duration**2
+    else:
+        s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+        s_dot = 30.0 * tau**2 * (1.0 - tau) ** 2 / duration
+        s_ddot = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / duration**2
+    return s, np.where(inside, s_dot, 0.0), np.where(inside, s_ddot, 0.0)
+
+
+class Trajectory(ABC):
+    """A desired EE trajectory over [0, duration] s; see the module docstring for frames."""
+
+    duration: float
+
+    @abstractmethod
+    def sample_many(self, ts: np.ndarray) -> TrajectorySample:
+        """Samples at times ts (N,) [s] -> fields (N, 3) and R (N, 3, 3)."""
+
+    def sample(self, t: float) -> TrajectorySample:
+        """Sample at one time t [s] -> fields (3,) and R (3, 3)."""
+        many = self.sample_many(np.array([float(t)]))
+        return TrajectorySample(
+            many.p[0], many.v[0], many.a[0], many.R[0], many.omega[0], many.omega_dot[0]
+        )
+
+
+def _held_orientation(R0: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    zeros = np.zeros((n, 3))
+    return np.broadcast_to(R0, (n, 3, 3)).copy(), zeros, zeros.copy()
+
+
+@dataclass(frozen=True, eq=False)
+class ArcTrajectory(Trajectory):
+    """Circle arc start -> end about centre (3,) [m], orientation held at R0 (MATH §7.1).
+
+    Plane basis u = (A - c)/|A - c|, v = n̂ × u with n̂ ∥ (A - c) × (B - c); p(s) = c + r(s)
+    (cos(sΘ) u + sin(sΘ) v), Θ the angle between A - c and B - c.
+    """
+
+    start: np.ndarray
+    end: np.ndarray
+    centre: np.ndarray
+    duration: float
+    R0: np.ndarray
+    law: str = "cubic"
+    angle: float = field(init=False)
+    _u: np.ndarray = field(init=False, repr=False)
+    _v: np.ndarray = field(init=False, repr=False)
+    _radii: tuple[float, float] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        a, b = self.start - self.centre, self.end - self.centre
+        normal = np.cross(a, b)
+        u = a / np.linalg.norm(a)
+        object.__setattr__(self, "angle", float(np.arctan2(np.linalg.norm(normal), a @ b)))
+        object.__setattr__(self, "_u", u)
+        object.__setattr__(self, "_v", np.cross(normal / np.linalg.norm(normal), u))
+        object.__setattr__(self, "_radii", (float(np.linalg.norm(a)), float(np.linalg.norm(b))))
+
+    def sample_many(self, ts: np.ndarray) -> TrajectorySample:
+        """Samples at times ts (N,) [s] -> fields (N, 3) and R (N, 3, 3)."""
+        ts = np.asarray(ts, dtype=float)
+        s, s_dot, s_ddot = (x[:, None] for x in time_law(self.law, ts, self.duration))
+        r_start, r_end = self._radii
+        phase = s * self.angle
+        radius = (1.0 - s) * r_start + s * r_end
+        radius_rate = r_end - r_start
+        radial = np.cos(phase) * self._u + np.sin(phase) * self._v
+        tangent = -np.sin(phase) * self._u + np.cos(phase) * self._v
+        p = self.centre + radius * radial
+        dp_ds = radius_rate * radial + radius * self.angle * tangent
+        d2p_ds2 = 2.0 * radius_rate * self.angle * tangent - radius * self.angle**2 * radial
+        return TrajectorySample(
+            p,
+            dp_ds * s_dot,
+            d2p_ds2 * s_dot**2 + dp_ds * s_ddot,
+            *_held_orientation(self.R0, len(ts)),
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class LineTrajectory(Trajectory):
+    """Straight segment start -> end (3,) [m], orientation held at R0."""
+
+    start: np.ndarray
+    end: np.ndarray
+    duration: float
+    R0: np.ndarray
+    law: str = "cubic"
+
+    def sample_many(self, ts: np.ndarray) -> TrajectorySample:
+        """Samples at times ts (N,) [s] -> fields (N, 3) and R (N, 3, 3)."""
+        ts = np.asarray(ts, dtype=float)
+        s, s_dot, s_ddot = (x[:, None] for x in time_law(self.law, ts, self.duration))
+        chord = self.end - self.start
+        return TrajectorySample(
+            self.start + s * chord,
+            s_dot * chord,
+            s_ddot * chord,
+            *_held_orientation(self.R0, len(ts)),
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class WaypointTrajectory(Trajectory):
+    """Positions (K, 3) [m] and rotations (K, 3, 3) at strictly increasing times (K,) from 0 s."""
+
+    times: np.ndarray
+    positions: np.ndarray
+    rotations: np.ndarray
+    law: str = "cubic"
+    duration: float = field(init=False)
+    _spline: CubicSpline = field(init=False, repr=False)
+    _rotvec_body: np.ndarray = field(init=False, repr=False)
+    _rotvec_world: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        # Segment k turns by ρ_k = log(R_kᵀ R_k+1) (EE frame), i.e. about the world axis R_k ρ_k.
+        relative = Rotation.from_matrix(
+            np.einsum("kji,kjl->kil", self.rotations[:-1], self.rotations[1:])
+        ).as_rotvec()
+        object.__setattr__(self, "duration", float(self.times[-1]))
+        object.__setattr__(
+            self, "_spline", CubicSpline(self.times, self.positions, axis=0, bc_type="clamped")
+        )
+        object.__setattr__(self, "_rotvec_body", relative)
+        object.__setattr__(
+            self, "_rotvec_world", np.einsum("kij,kj->ki", self.rotations[:-1], relative)
+        )
+
+    def sample_many(self, ts: np.ndarray) -> TrajectorySample:
+        """Samples at times ts (N,) [s] -> fields (N, 3) and R (N, 3, 3)."""
+        ts = np.asarray(ts, dtype=float)
+        inside = ((ts >= 0.0) & (ts <= self.duration))[:, None]
+        clipped = np.clip(ts, 0.0, self.duration)
+        p = self._spline(clipped)
+        v = np.where(inside, self._spline(clipped, 1), 0.0)
+        a = np.where(inside, self._spline(clipped, 2), 0.0)
+
+        k = np.clip(np.searchsorted(self.times, clipped, side="right") - 1, 0, len(self.times) - 2)
+        start, length = self.times[k], self.times[k + 1] - self.times[k]
+        s, s_dot, s_ddot = time_law(self.law, ts - start, length)
+        s_dot, s_ddot = np.where(inside[:, 0], s_dot, 0.0), np.where(inside[:, 0], s_ddot, 0.0)
+        step = Rotation.from_rotvec(s[:, None] * self._rotvec_body[k]).as_matrix()
+        R = self.rotations[k] @ step
+        axis = self._rotvec_world[k]
+        return TrajectorySample(p, v, a, R, s_dot[:, None] * axis, s_ddot[:, None] * axis)
+
+
+# --- configuration -----------------------------------------------------------------------------
+
+_ARC_KEYS = {"type", "start_m", "end_m", "centre_m", "duration_s", "time_law"}
+_LINE_KEYS = {"type", "start_m", "end_m", "duration_s", "time_law"}
+_WAYPOINTS_KEYS = {"type", "waypoints", "duration_s", "time_law"}
+_WAYPOINT_KEYS = {"position_m", "rpy_deg", "time_s"}
+_ORTHONORMAL_TOLERANCE = 1e-6
+_GEOMETRY_TOLERANCE = 1e-9
+
+
+def trajectory_from_config(
+    cfg: Mapping[str, Any], R0: np.ndarray, source: str = "scenario"
+) -> Trajectory:
+    """Build the trajectory of a scenario's `trajectory:` section.
+
+    cfg: the section as a mapping; R0 (3, 3): initial EE rotation (held by arc and line; a
+    waypoint without rpy_deg keeps the previous waypoint's attitude, R0 for the first); source
+    names the file in error messages.
+    """
+    R0 = _rotation(R0, source)
+    reader = _Reader(cfg, source, "trajectory")
+    kind = reader.get("type")
+    if kind not in ("arc", "line", "waypoints"):
+        reader.fail("type", kind, "must be one of arc, line, waypoints")
+    reader.allow({"arc": _ARC_KEYS, "line": _LINE_KEYS, "waypoints": _WAYPOINTS_KEYS}[kind])
+    law = reader.get("time_law", "cubic")
+    if law not in TIME_LAWS:
+        reader.fail("time_law", law, f"must be one of {', '.join(TIME_LAWS)}")
+    if kind == "waypoints":
+        return _waypoints(reader, R0, law)
+    start, end = reader.vector("start_m"), reader.vector("end_m")
+    duration = reader.positive("duration_s")
+    if kind == "line":
+        return LineTrajectory(start, end, duration, R0, law)
+    centre = reader.vector("centre_m")
+    a, b = start - centre, end - centre
+    r_start, r_end = np.linalg.norm(a), np.linalg.norm(b)
+    if min(r_start, r_end) < _GEOMETRY_TOLERANCE:
+        reader.fail("centre_m", centre.tolist(), "must differ from start_m and end_m")
+    if np.linalg.norm(np.cross(a, b)) < _GEOMETRY_TOLERANCE * r_start * r_end:
+        reader.fail(
+            "centre_m", centre.tolist(), "start_m - centre_m and end_m - centre_m are parallel"
+        )
+    return ArcTrajectory(start, end, centre, duration, R0, law)
+
+
+def _waypoints(reader: _Reader, R0: np.ndarray, law: str) -> WaypointTrajectory:
+    entries = reader.get("waypoints")
+    if not isinstance(entries, list) or len(entries) < 2:
+        reader.fail("waypoints", entries, "must be a list of at least 2 waypoints")
+    readers = [reader.child(entry, f"waypoints[{i}]") for i, entry in enumerate(entries)]
+    positions, rotations, times = [], [], []
+    rotation = R0
+    for waypoint in readers:
+        waypoint.allow(_WAYPOINT_KEYS)
+        positions.append(waypoint.vector("position_m"))
+        if waypoint.has("rpy_deg"):
+            rotation = rotation_from_rpy(np.deg2rad(waypoint.vector("rpy_deg")))
+        rotations.append(rotation)
+        if waypoint.has("time_s"):
+            times.append(waypoint.number("time_s"))
+    if times and len(times) != len(readers):
+        raise ScenarioError(
+            f"{reader.source}: trajectory.waypoints: give time_s for every waypoint or for none"
+        )
+    if times:
+        if times[0] != 0.0:
+            readers[0].fail("time_s", times[0], "the first waypoint must be at 0 s")
+        for i in range(1, len(times)):
+            if not times[i] > times[i - 1]:
+                readers[i].fail("time_s", times[i], f"must exceed the previous {times[i - 1]}")
+        if reader.has("duration_s") and reader.positive("duration_s") != times[-1]:
+            reader.fail("duration_s", reader.get("duration_s"), "must equal the last time_s")
+    else:
+        times = list(np.linspace(0.0, reader.positive("duration_s"), len(readers)))
+    return WaypointTrajectory(np.array(times), np.array(positions), np.array(rotations), law)
+
+
+def _rotation(R0: Any, source: str) -> np.ndarray:
+    R = np.asarray(R0, dtype=float)
+    if (
+        R.shape != (3, 3)
+        or not np.all(np.isfinite(R))
+        or not np.allclose(R.T @ R, np.eye(3), atol=_ORTHONORMAL_TOLERANCE)
+        or np.linalg.det(R) <= 0.0
+    ):
+        raise ScenarioError(f"{source}: R0 (initial EE rotation) must be a rotation matrix")
+    return R
+
+
+class _Reader:
+    """Typed access to one mapping of the scenario, with errors naming file and key path."""
+
+    def __init__(self, data: Any, source: str, where: str):
+        if not isinstance(data, Mapping):
+            raise ScenarioError(f"{source}: {where} must be a mapping, got {data!r}")
+        self.data, self.source, self.where = data, source, where
+
+    def fail(self, key: str, value: Any, rule: str) -> NoReturn:
+        raise ScenarioError(f"{self.source}: {self.where}.{key} = {value!r}: {rule}")
+
+    def child(self, data: Any, key: str) -> _Reader:
+        return _Reader(data, self.source, f"{self.where}.{key}")
+
+    def allow(self, keys: set[str]) -> None:
+        for key in self.data:
+            if key not in keys:
+                self.fail(key, self.data[key], f"unknown key (allowed: {', '.join(sorted(keys))})")
+
+    def has(self, key: str) -> bool:
+        return key in self.data
+
+    def get(self, key: str, default: Any = None) -> Any:
+        if key not in self.data:
+            if default is None:
+                raise ScenarioError(f"{self.source}: {self.where}.{key} is missing")
+            return default
+        return self.data[key]
+
+    def number(self, key: str) -> float:
+        value = self.get(key)
+        if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
+            self.fail(key, value, "must be a finite number")
+        return float(value)
+
+    def positive(self, key: str) -> float:
+        value = self.number(key)
+        if value <= 0.0:
+            self.fail(key, value, "must be > 0")
+        return value
+
+    def vector(self, key: str) -> np.ndarray:
+        value = self.get(key)
+        if (
+            not isinstance(value, list | tuple)
+            or len(value) != 3
+            or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in value)
+            or not np.all(np.isfinite(value))
+        ):
+            self.fail(key, value, "must be a list of 3 finite numbers")
+        return np.array(value, dtype=float)
