@@ -12,20 +12,15 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from uvms_analysis.metrics import RunRecord, compute_metrics
-from uvms_controller.interface import Controller
-from uvms_controller.joint_smc import JointSmcGains, JointSpaceSmc
-from uvms_controller.task_smc import TaskSmcGains, TaskSpaceSmc
-from uvms_model.paths import config_dir
+from uvms_controller.factory import controller_from_params
+from uvms_model.paths import ros_parameters
 from uvms_model.scenario import Scenario
-from uvms_planner.priority import PlannerConfig, TaskPriorityPlanner
-from uvms_planner.trajectory import trajectory_from_config
+from uvms_planner.priority import TaskPriorityPlanner
 from uvms_plant.simulator import PlantSimulator
 
 
@@ -46,46 +41,13 @@ CASES: Mapping[str, Case] = {
 }
 
 
-def ros_parameters(path: Path, node: str) -> dict[str, Any]:
-    """The ``ros__parameters`` block of ``node`` in a ROS 2 parameter file."""
-    data = yaml.safe_load(path.read_text())
-    try:
-        return dict(data[node]["ros__parameters"])
-    except (KeyError, TypeError):
-        raise ValueError(f"{path}: no '{node}: ros__parameters:' block") from None
-
-
-def build_controller(
-    scenario: Scenario, controller: str, params: Mapping[str, Any] | None = None
-) -> Controller:
-    """c1 or c2 on the scenario's nominal model, at its control period."""
-    params = params or ros_parameters(
-        config_dir() / "params" / "controller.yaml", "uvms_controller"
-    )
-    nominal = scenario.nominal_description()
-    nv = 6 + nominal.n_joints
-    limit = np.concatenate([params["wrench_limit"], params["effort_limit"]])
-    dt = scenario.control_period_s
-    if controller == "c1":
-        return TaskSpaceSmc(nominal, TaskSmcGains.from_config(params["c1"], nv), dt, limit)
-    if controller == "c2":
-        return JointSpaceSmc(nominal, JointSmcGains.from_config(params["c2"], nv), dt, limit)
-    raise ValueError(f"unknown controller {controller!r}: expected c1 or c2")
-
-
 def build_planner(
     scenario: Scenario, case: Case, params: Mapping[str, Any] | None = None
 ) -> TaskPriorityPlanner:
-    """The task-priority planner of a case on the scenario's EE path."""
-    params = dict(
-        params or ros_parameters(config_dir() / "params" / "planner.yaml", "uvms_planner")
-    )
-    params.update(method=case.method, feedback=case.feedback)
-    config = PlannerConfig.from_params(params)
-    planner = TaskPriorityPlanner(scenario.description, config, scenario.control_period_s)
-    _, R0 = planner.kinematics.ee_pose(scenario.initial_state.q_pin)
-    planner.set_trajectory(trajectory_from_config(dict(scenario.trajectory), R0))
-    return planner
+    """The task-priority planner of a case (its method and feedback over the planner defaults)."""
+    merged = dict(params if params is not None else ros_parameters("uvms_planner"))
+    merged.update(method=case.method, feedback=case.feedback)
+    return TaskPriorityPlanner.from_scenario(scenario, merged)
 
 
 @dataclass
@@ -112,7 +74,7 @@ def run_case(
     case = CASES[case_name]
     plant = PlantSimulator.from_scenario(scenario)
     planner = build_planner(scenario, case, planner_params)
-    controller = build_controller(scenario, case.controller, controller_params)
+    controller = controller_from_params(scenario, case.controller, controller_params)
     planner.reset(plant.measure())
     controller.reset()
     dt, steps = scenario.control_period_s, scenario.steps

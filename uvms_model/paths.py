@@ -7,6 +7,9 @@ A source checkout (or an editable pip install) uses ``<repo>/config``; a colcon 
 import os
 import sys
 from pathlib import Path
+from typing import Any
+
+import yaml
 
 _REPO_CONFIG = Path(__file__).resolve().parent.parent / "config"
 
@@ -25,6 +28,19 @@ def config_dir() -> Path:
     raise FileNotFoundError(
         "cannot find the uvms config folder: set UVMS_CONFIG_DIR or source the colcon install"
     )
+
+
+def ros_parameters(node: str, path: Path | None = None) -> dict[str, Any]:
+    """The ``ros__parameters`` block of ``node`` in a ROS 2 parameter file.
+
+    Default file: config/params/<node without the uvms_ prefix>.yaml, the node's defaults.
+    """
+    path = path or config_dir() / "params" / f"{node.removeprefix('uvms_')}.yaml"
+    data = yaml.safe_load(Path(path).read_text())
+    try:
+        return dict(data[node]["ros__parameters"])
+    except (KeyError, TypeError):
+        raise ValueError(f"{path}: no '{node}: ros__parameters:' block") from None
 
 
 def default_description_path() -> Path:

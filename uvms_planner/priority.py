@@ -35,13 +35,14 @@ from uvms_controller.interface import ControlReference
 from uvms_model.description import UvmsDescription
 from uvms_model.frames import orientation_error, rotation_from_quaternion, rpy_from_rotation
 from uvms_model.kinematics import Kinematics
-from uvms_model.paths import config_dir
+from uvms_model.paths import config_dir, ros_parameters
+from uvms_model.scenario import Scenario
 from uvms_model.state import UvmsState
 
 from .fuzzy import MEMBERSHIP_NAMES, RULE_NAMES, FuzzyNetwork
 from .inverses import damped_pinv
 from .tasks import JointLimitTask, VehiclePitchTask
-from .trajectory import Trajectory
+from .trajectory import Trajectory, trajectory_from_config
 from .weighting import ActuatedSubspace, coordination_weights, joint_limit_weights
 
 METHODS = ("pse", "wpse", "proposed")
@@ -145,6 +146,23 @@ class TaskPriorityPlanner:
         ]
         self._trajectory: Trajectory | None = None
         self.reset(UvmsState.from_eta(np.zeros(6), np.zeros(n)))
+
+    @classmethod
+    def from_scenario(
+        cls, scenario: Scenario, params: Mapping[str, Any] | None = None
+    ) -> TaskPriorityPlanner:
+        """The planner on a scenario's UVMS and EE path, at its control period, started at its
+        initial state. ``params``: uvms_planner's ``ros__parameters`` (default: the YAML)."""
+        config = PlannerConfig.from_params(
+            params if params is not None else ros_parameters("uvms_planner")
+        )
+        planner = cls(scenario.description, config, scenario.control_period_s)
+        _, R0 = planner.kinematics.ee_pose(scenario.initial_state.q_pin)
+        planner.set_trajectory(
+            trajectory_from_config(dict(scenario.trajectory), R0, source=str(scenario.source))
+        )
+        planner.reset(scenario.initial_state)
+        return planner
 
     def set_trajectory(self, trajectory: Trajectory) -> None:
         """The EE path to follow (times in the planner's clock)."""
