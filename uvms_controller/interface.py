@@ -36,10 +36,8 @@ class ControlReference:
 
     def is_finite(self) -> bool:
         """True when every component is finite."""
-        return all(
-            np.all(np.isfinite(a))
-            for a in (self.zeta_r, self.p_r, self.quat_r, self.q_r, self.p_d, self.R_d, self.v_d)
-        )
+        parts = (self.zeta_r, self.p_r, self.quat_r, self.q_r, self.p_d, self.R_d.ravel())
+        return bool(np.isfinite(np.concatenate((*parts, self.v_d))).all())
 
 
 @dataclass(frozen=True)

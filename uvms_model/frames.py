@@ -230,7 +230,8 @@ def rotation_from_quaternion(q: ArrayLike) -> NDArray[np.float64]:
             "rotation_from_quaternion: q must be finite with a non-zero norm, "
             f"got norms {norm[..., 0]}"
         )
-    x, y, z, w = np.moveaxis(q / norm, -1, 0)
+    u = q / norm
+    x, y, z, w = u[..., 0], u[..., 1], u[..., 2], u[..., 3]
     R = np.empty(q.shape[:-1] + (3, 3))
     R[..., 0, 0] = 1.0 - 2.0 * (y * y + z * z)
     R[..., 0, 1] = 2.0 * (x * y - z * w)
@@ -312,9 +313,12 @@ def orientation_error(R: ArrayLike, R_d: ArrayLike) -> NDArray[np.float64]:
     """
     R = _matrices(R, "R", "orientation_error")
     R_d = _matrices(R_d, "R_d", "orientation_error")
-    columns = np.swapaxes(R, -1, -2)
-    columns_d = np.swapaxes(R_d, -1, -2)
-    return 0.5 * np.sum(np.cross(columns, columns_d), axis=-2)
+    # Σ_i (R e_i) × (R_d e_i) = vee(R_d Rᵀ − R R_dᵀ): one product instead of three crosses.
+    A = R_d @ np.swapaxes(R, -1, -2)
+    return 0.5 * np.stack(
+        (A[..., 2, 1] - A[..., 1, 2], A[..., 0, 2] - A[..., 2, 0], A[..., 1, 0] - A[..., 0, 1]),
+        axis=-1,
+    )
 
 
 def orientation_error_quaternion(q: ArrayLike, q_d: ArrayLike) -> NDArray[np.float64]:

@@ -83,6 +83,5 @@ class UvmsState:
 
     def is_finite(self) -> bool:
         """True when every component is finite."""
-        return all(
-            np.all(np.isfinite(a)) for a in (self.p, self.quat, self.q, self.nu, self.q_dot)
-        )
+        parts = (self.p, self.quat, self.q, self.nu, self.q_dot)
+        return bool(np.isfinite(np.concatenate(parts)).all())

@@ -75,6 +75,8 @@ class PlannerConfig:
     max_vehicle_angular: float
     fuzzy_network: str
     fuzzy_filter_time_constant_s: float
+    gain_source: str
+    fixed_gains: np.ndarray
 
     @classmethod
     def from_params(cls, params: Mapping[str, Any]) -> PlannerConfig:
@@ -87,7 +89,12 @@ class PlannerConfig:
         if missing:
             raise PlannerConfigError(f"planner: missing parameter '{missing[0]}'")
         values = dict(params)
-        choices = {"method": METHODS, "feedback": FEEDBACKS, "beta_source": ("network", "rule")}
+        choices = {
+            "method": METHODS,
+            "feedback": FEEDBACKS,
+            "beta_source": ("network", "rule"),
+            "gain_source": ("network", "fixed"),
+        }
         for key, allowed in choices.items():
             if values[key] not in allowed:
                 raise PlannerConfigError(
@@ -97,8 +104,15 @@ class PlannerConfig:
         if k_p.shape != (6,) or not np.all(np.isfinite(k_p)) or np.any(k_p < 0):
             raise PlannerConfigError(f"planner: k_p must be 6 finite numbers >= 0, got {k_p}")
         values["k_p"] = k_p
+        fixed = np.asarray(values["fixed_gains"], dtype=float)
+        if fixed.shape != (3,) or not np.all((fixed >= 0) & (fixed <= 1)):
+            raise PlannerConfigError(
+                f"planner: fixed_gains must be [alpha_jl, alpha_va, beta] in [0, 1], got {fixed}"
+            )
+        values["fixed_gains"] = fixed
+        text = ("method", "feedback", "beta_source", "gain_source", "fuzzy_network")
         for key in names:
-            if key in ("method", "feedback", "beta_source", "fuzzy_network", "k_p"):
+            if key in (*text, "k_p", "fixed_gains"):
                 continue
             value = values[key]
             if isinstance(value, bool) or not isinstance(value, int | float):
@@ -164,6 +178,11 @@ class TaskPriorityPlanner:
         planner.reset(scenario.initial_state)
         return planner
 
+    @property
+    def trajectory(self) -> Trajectory | None:
+        """The EE path being followed."""
+        return self._trajectory
+
     def set_trajectory(self, trajectory: Trajectory) -> None:
         """The EE path to follow (times in the planner's clock)."""
         self._trajectory = trajectory
@@ -188,6 +207,8 @@ class TaskPriorityPlanner:
         d = self.joint_limit_task.distances(q)
         out = self.network.evaluate(float(d[0]), float(d[1]), theta)
         raw = np.array([out.alpha_jl, out.alpha_va, out.beta], dtype=float)
+        if self.config.gain_source == "fixed":
+            return self.config.fixed_gains, out
         if self.config.beta_source == "rule":
             c = self.config
             raw[2] = c.beta_0 + (1.0 - c.beta_0) * max(raw[0], raw[1]) * c.c_beta

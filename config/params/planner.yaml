@@ -19,3 +19,5 @@ uvms_planner:
     max_vehicle_angular: 0.5  # [rad/s]
     fuzzy_network: planner/fuzzy_network.yaml   # relative to the config folder
     fuzzy_filter_time_constant_s: 0.2
+    gain_source: network      # network (the fuzzy gains) | fixed (fixed_gains: an ablation without fuzzy logic)
+    fixed_gains: [1.0, 1.0, 0.2]   # [alpha_jl, alpha_va, beta] when gain_source is fixed

@@ -1,0 +1,136 @@
+"""uvms_planner/priority.py: strict priority, the secondary tasks, velocity limits, parameters."""
+
+import numpy as np
+import pytest
+
+from uvms_model.paths import ros_parameters
+from uvms_model.scenario import load_scenario, scenario_path
+from uvms_model.state import UvmsState
+from uvms_planner.priority import PlannerConfigError, TaskPriorityPlanner
+from uvms_planner.trajectory import TrajectorySample
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario(scenario_path("paper_arc"))
+
+
+def _planner(scenario, **overrides):
+    params = ros_parameters("uvms_planner")
+    params.update(overrides)
+    return TaskPriorityPlanner.from_scenario(scenario, params)
+
+
+def _kinematic_run(planner, state, seconds):
+    """Integrate ζ_r exactly (perfect tracking); returns the states at every control period."""
+    states = [state]
+    for k in range(round(seconds / planner.dt)):
+        out = planner.update(k * planner.dt, state)
+        r = out.reference
+        zeta = r.zeta_r
+        state = UvmsState.from_pinocchio(np.concatenate([r.p_r, r.quat_r, r.q_r]), zeta)
+        states.append(state)
+    return states
+
+
+@pytest.mark.parametrize("method", ["pse", "wpse", "proposed"])
+def test_every_method_tracks_the_ee_path_within_a_millimetre_under_perfect_tracking(
+    scenario, method
+):
+    planner = _planner(scenario, method=method, feedback="integrated")
+    states = _kinematic_run(planner, scenario.initial_state, 10.0)
+    traj = planner.trajectory
+    for k in (0, 500, 1000):
+        p_ee, _ = planner.kinematics.ee_pose(states[k].q_pin)
+        np.testing.assert_allclose(p_ee, traj.sample(k * planner.dt).p, atol=1e-3)
+
+
+def test_secondary_gains_leave_the_ee_velocity_unchanged(scenario, random_state):
+    """Strict priority: J ζ_r is the same whatever the secondary tasks ask for."""
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        state = random_state(rng, speed=0.1)
+        outputs = []
+        for gains in ([0.0, 0.0, 0.3], [1.0, 1.0, 0.3]):
+            planner = _planner(
+                scenario,
+                gain_source="fixed",
+                fixed_gains=gains,
+                max_joint_rate=10.0,
+                max_vehicle_linear=10.0,
+                max_vehicle_angular=10.0,
+            )
+            p_ee, R_ee = planner.kinematics.ee_pose(state.q_pin)
+            planner.set_trajectory(_Still(p_ee + 0.01, R_ee))
+            planner.reset(state)
+            out = planner.update(3.0, state)
+            assert out.internals["velocity_scale"] == 1.0
+            outputs.append(out.reference.zeta_r)
+        J = planner.kinematics.ee_jacobian(state.q_pin)
+        assert not np.allclose(outputs[0], outputs[1])  # the null-space motion differs
+        np.testing.assert_allclose(J @ outputs[0], J @ outputs[1], atol=1e-8)
+
+
+def test_pitch_task_alone_drives_the_pitch_to_zero(scenario):
+    # EE held still (t > T holds the end of the path), vehicle pitched by 15°, only α_VA on.
+    planner = _planner(
+        scenario, feedback="integrated", gain_source="fixed", fixed_gains=[0.0, 1.0, 0.2]
+    )
+    start = scenario.initial_state
+    pitched = UvmsState.from_eta(start.eta + np.r_[0, 0, 0, 0, np.radians(15.0), 0], start.q)
+    p_ee, R_ee = planner.kinematics.ee_pose(pitched.q_pin)
+    planner.set_trajectory(_Still(p_ee, R_ee))
+    planner.reset(pitched)
+    states = _kinematic_run(planner, pitched, 8.0)
+    pitch = np.degrees([s.rpy[1] for s in states])
+    assert abs(pitch[-1]) < 0.1
+    assert np.all(np.diff(np.abs(pitch)) <= 1e-9)  # monotone
+    p_end, _ = planner.kinematics.ee_pose(states[-1].q_pin)
+    np.testing.assert_allclose(p_end, p_ee, atol=1e-4)  # while the EE stays put
+
+
+class _Still:
+    """A trajectory holding one EE pose."""
+
+    def __init__(self, p, R):
+        zero = np.zeros(3)
+        self._sample = TrajectorySample(p, zero, zero, R, zero, zero)
+
+    def sample(self, t):
+        return self._sample
+
+
+def test_velocity_limits_scale_zeta_r_uniformly(scenario):
+    planner = _planner(scenario, max_joint_rate=0.01, k_p=[50.0] * 6)
+    state = scenario.initial_state
+    shifted = UvmsState.from_eta(state.eta + np.r_[0.3, 0, 0, 0, 0, 0], state.q)
+    out = planner.update(0.0, shifted)
+    assert np.max(np.abs(out.reference.zeta_r[6:])) <= 0.01 + 1e-12
+    assert out.internals["velocity_scale"] < 1.0
+
+
+def test_internals_expose_memberships_rules_and_gains(scenario):
+    out = _planner(scenario).update(0.0, scenario.initial_state)
+    names = list(out.internals)
+    assert sum(n.startswith("mu_") for n in names) == 6
+    assert sum(n.startswith("rule_") for n in names) == 8
+    rules = [v for n, v in out.internals.items() if n.startswith("rule_")]
+    assert sum(rules) == pytest.approx(1.0)
+    for key in ("alpha_jl", "alpha_va", "beta"):
+        assert 0.0 <= out.internals[key] <= 1.0
+
+
+@pytest.mark.parametrize(
+    ("override", "word"),
+    [
+        ({"method": "magic"}, "method"),
+        ({"k_p": [1.0, 2.0]}, "k_p"),
+        ({"k_jl": float("nan")}, "k_jl"),
+        ({"beta_0": 1.5}, "beta_0"),
+        ({"fixed_gains": [0.0, 2.0, 0.0]}, "fixed_gains"),
+        ({"colour": 1}, "colour"),
+    ],
+)
+def test_bad_parameters_are_refused_by_name(scenario, override, word):
+    with pytest.raises(PlannerConfigError, match=word):
+        _planner(scenario, **override)
