@@ -1,0 +1,67 @@
+"""uvms_model/scenario.py: the article's initial pose, scenario variants, validation messages."""
+
+import numpy as np
+import pytest
+import yaml
+
+from uvms_model.frames import rotation_from_rpy
+from uvms_model.kinematics import Kinematics
+from uvms_model.scenario import ScenarioError, load_scenario, scenario_path
+
+
+def test_initial_state_puts_the_ee_at_the_articles_pose_with_a_level_vehicle():
+    scenario = load_scenario(scenario_path("paper_arc"))
+    p_ee, R_ee = Kinematics(scenario.description).ee_pose(scenario.initial_state.q_pin)
+    np.testing.assert_allclose(p_ee, [-0.90, 0.70, 0.0], atol=1e-12)
+    np.testing.assert_allclose(R_ee, rotation_from_rpy(np.radians([139.0, 0.0, 90.0])), atol=1e-12)
+    np.testing.assert_allclose(scenario.initial_state.rpy, 0.0, atol=1e-12)
+    np.testing.assert_allclose(np.degrees(scenario.initial_state.q), [0.0, 45.0, 90.0])
+    assert scenario.steps == 3000
+    assert scenario.nominal_description().rigid_bodies[0].mass == pytest.approx(0.9 * 13.5)
+
+
+def test_a_variant_extends_the_paper_scenario_and_replaces_only_what_it_states():
+    base = load_scenario(scenario_path("paper_arc"))
+    variant = load_scenario(scenario_path("paper_arc_double_current"))
+    assert variant.current["velocity_ned_m_s"] == [0.4, 0.0, 0.0]
+    assert variant.payload == base.payload
+    assert variant.trajectory == base.trajectory
+    line = load_scenario(scenario_path("straight_line"))
+    assert dict(line.trajectory)["type"] == "line"
+    assert "centre_m" not in line.trajectory  # the trajectory is replaced whole, not merged
+
+
+def _write(tmp_path, edit):
+    data = yaml.safe_load(scenario_path("paper_arc").read_text())
+    edit(data)
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("edit", "words"),
+    [
+        (lambda d: d.pop("timing"), ["timing", "missing"]),
+        (lambda d: d["timing"].update(plant_step_s=0.003), ["plant_step_s", "divide"]),
+        (lambda d: d["initial"].update(joint_positions_deg=[0, 200, 90]), ["joint_positions_deg"]),
+        (lambda d: d["initial"].update(ee_position_m=[0, float("nan"), 0]), ["ee_position_m"]),
+        (lambda d: d["model_error"].update(scale=1.5), ["model_error.scale"]),
+        (lambda d: d["disturbances"]["payload"].update(mass_kg=-1), ["payload", "mass_kg"]),
+        (lambda d: d.update(weather="calm"), ["weather", "unknown key"]),
+    ],
+)
+def test_bad_scenarios_are_refused_naming_file_and_key(tmp_path, edit, words):
+    path = _write(tmp_path, edit)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert str(path) in str(info.value)
+    for word in words:
+        assert word in str(info.value)
+
+
+def test_extends_cycle_is_refused(tmp_path):
+    (tmp_path / "a.yaml").write_text("extends: b\n")
+    (tmp_path / "b.yaml").write_text("extends: a\n")
+    with pytest.raises(ScenarioError, match="cycle"):
+        load_scenario(tmp_path / "a.yaml")
