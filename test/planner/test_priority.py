@@ -1,13 +1,15 @@
 """uvms_planner/priority.py: strict priority, the secondary tasks, velocity limits, parameters."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from uvms_model.paths import ros_parameters
 from uvms_model.scenario import load_scenario, scenario_path
 from uvms_model.state import UvmsState
-from uvms_planner.priority import PlannerConfigError, TaskPriorityPlanner
-from uvms_planner.trajectory import TrajectorySample
+from uvms_planner.priority import PlannerConfig, PlannerConfigError, TaskPriorityPlanner
+from uvms_planner.trajectory import TrajectorySample, trajectory_from_config
 
 
 @pytest.fixture(scope="module")
@@ -134,3 +136,31 @@ def test_internals_expose_memberships_rules_and_gains(scenario):
 def test_bad_parameters_are_refused_by_name(scenario, override, word):
     with pytest.raises(PlannerConfigError, match=word):
         _planner(scenario, **override)
+
+
+def test_an_underactuated_vehicle_gets_no_reference_along_unactuated_directions(scenario):
+    # Six thrusters: the four vertical ones and two surge thrusters: no sway force (rank 5).
+    description = scenario.description
+    vertical = description.thrusters[4:]
+    surge = [
+        dataclasses.replace(t, direction=np.array([1.0, 0.0, 0.0]))
+        for t in description.thrusters[:2]
+    ]
+    torpedo = dataclasses.replace(description, thrusters=(*surge, *vertical))
+    assert np.linalg.matrix_rank(torpedo.thruster_matrix) == 5
+    planner = TaskPriorityPlanner(
+        torpedo, PlannerConfig.from_params(ros_parameters("uvms_planner")), 0.01
+    )
+    planner.set_trajectory(scenario_trajectory(scenario, planner))
+    planner.reset(scenario.initial_state)
+    B = torpedo.thruster_matrix
+    projector = B @ np.linalg.pinv(B)
+    for t in (0.0, 5.0, 15.0):
+        nu_r = planner.update(t, scenario.initial_state).reference.zeta_r[:6]
+        np.testing.assert_allclose(projector @ nu_r, nu_r, atol=1e-10)
+        assert abs(nu_r[1]) < 1e-10  # no sway
+
+
+def scenario_trajectory(scenario, planner):
+    _, R0 = planner.kinematics.ee_pose(scenario.initial_state.q_pin)
+    return trajectory_from_config(dict(scenario.trajectory), R0)
