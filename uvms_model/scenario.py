@@ -1,9 +1,9 @@
 """A simulation scenario: the UVMS, initial state, EE path, disturbances, model error, timing.
 
 One YAML file per scenario (config/scenarios/). ``extends: <name>`` starts from another scenario
-of the same folder and overrides what the file gives (mappings merge key by key, except the
-``trajectory``, which is replaced whole; anything else is replaced), so a variant states only how
-it differs. The sections:
+of the same folder and overrides what the file gives (mappings merge key by key, except
+``trajectory`` and ``model_error``, which are replaced whole; anything else is replaced), so a
+variant states only how it differs. The sections:
 
 * ``description``: the description YAML, relative to the config folder (default: the BlueROV2
   Heavy + RRR arm).
@@ -57,6 +57,7 @@ _SECTIONS = {
     "model_error",
     "timing",
 }
+_REPLACED_WHOLE = {"trajectory", "model_error"}  # a variant's section replaces the base's
 _INITIAL = {"joint_positions_deg", "vehicle_rpy_deg", "ee_position_m", "ee_rpy_deg"}
 _DISTURBANCES = {"current", "payload", "sensor_noise"}
 _TIMING = {"control_rate_hz", "plant_step_s"}
@@ -165,7 +166,7 @@ def _merged(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, A
     out = dict(base)
     for key, value in override.items():
         mergeable = isinstance(value, Mapping) and isinstance(out.get(key), Mapping)
-        if mergeable and key != "trajectory":
+        if mergeable and key not in _REPLACED_WHOLE:
             out[key] = _merged(out[key], value)
         else:
             out[key] = value
