@@ -138,7 +138,8 @@ def run_case(
         **compute_metrics(record, description.q_min, description.q_max, dt),
         "wall_time_s": wall,
         "real_time_factor": scenario.duration_s / wall if wall > 0 else None,
-        "missed_steps": int(np.count_nonzero(series["valid"] == 0)),
+        "missed_steps": 0,  # in one process no answer can be missed (the graph counts timeouts)
+        "failsafe_steps": int(np.count_nonzero(series["valid"] == 0)),
         "internals_names": list(plan.internals),
     }
     return ClosedLoopResult(case_name, scenario.name, series, metrics)
