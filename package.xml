@@ -21,6 +21,7 @@
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
 
   <!-- Numerics, configuration, figures, rigid-body dynamics. -->
   <exec_depend>python3-numpy</exec_depend>

@@ -75,7 +75,6 @@ def run_case(
     plant = PlantSimulator.from_scenario(scenario)
     planner = build_planner(scenario, case, planner_params)
     controller = controller_from_params(scenario, case.controller, controller_params)
-    planner.reset(plant.measure())
     controller.reset()
     dt, steps = scenario.control_period_s, scenario.steps
     rows: dict[str, list[np.ndarray]] = {}

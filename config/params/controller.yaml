@@ -5,6 +5,11 @@
 # c2: classic joint-space SMC (MATH.md 6.3), gains in force units (N, N m per m/s, rad/s).
 uvms_controller:
   ros__parameters:
+    # The ROS shell (uvms_controller/node.py); the controller core reads the gains below.
+    scenario: paper_arc        # scenario file or name: nominal model, control rate (read-only)
+    mode: lockstep             # lockstep | realtime: the input watchdog's failsafe is real time only
+    input_timeout_s: 0.25      # wall time without a complete state + reference set -> failsafe [s]
+    diagnostics_period_s: 1.0  # /diagnostics period [s] (read-only)
     controller: c1
     c1:
       k_p: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]

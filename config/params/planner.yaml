@@ -21,3 +21,12 @@ uvms_planner:
     fuzzy_filter_time_constant_s: 0.2
     gain_source: network      # network (the fuzzy gains) | fixed (fixed_gains: an ablation without fuzzy logic)
     fixed_gains: [1.0, 1.0, 0.2]   # [alpha_jl, alpha_va, beta] when gain_source is fixed
+
+# The planner's ROS shell (uvms_planner/node.py). A wildcard block, so that the block above stays
+# exactly the PlannerConfig fields (PlannerConfig.from_params refuses keys it does not know); pass
+# this file to the planner only. The node reads both blocks (msg_defs.parameters).
+/**:
+  ros__parameters:
+    scenario: paper_arc        # scenario file or name: EE path, description, rate (read-only)
+    input_timeout_s: 1.0       # wall time without a state before /diagnostics reports STALE [s]
+    diagnostics_period_s: 1.0  # /diagnostics period [s] (read-only)

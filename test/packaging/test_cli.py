@@ -1,8 +1,5 @@
-"""The executables start: `uvms --help` and `uvms bench` work, the node stubs refuse to run.
-
-test_stub_executable_exits_2_until_the_node_graph_exists is about the placeholders of issue 4:
-replace it with real start-up tests when the nodes exist.
-"""
+"""The executables start: `uvms --help` and `uvms bench` work, each node executable starts and
+refuses a bad parameter with one line (their full behaviour is tested in test/nodes)."""
 
 import subprocess
 import sys
@@ -16,11 +13,10 @@ REPO = Path(__file__).resolve().parents[2]
 SUBCOMMANDS = ("run", "analyse", "replay", "bench")
 
 # executable -> the module `python -m` runs when the console script is not installed
-STUB_EXECUTABLES = {
+NODE_EXECUTABLES = {
     "uvms_plant": "uvms_plant",
     "uvms_planner": "uvms_planner",
     "uvms_controller": "uvms_controller",
-    "uvms_recorder": "uvms_bringup.recorder",
 }
 
 
@@ -51,7 +47,7 @@ def test_each_subcommand_has_its_own_help(subcommand: str) -> None:
     assert exit_info.value.code == 0
 
 
-@pytest.mark.parametrize("subcommand", ["run", "analyse", "replay"])
+@pytest.mark.parametrize("subcommand", ["analyse", "replay"])
 def test_pending_subcommand_says_not_implemented_and_exits_2(
     subcommand: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -59,11 +55,13 @@ def test_pending_subcommand_says_not_implemented_and_exits_2(
     assert "not implemented yet (issue" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("executable", sorted(STUB_EXECUTABLES))
-def test_stub_executable_exits_2_until_the_node_graph_exists(executable: str) -> None:
-    result = run(command_for(executable, STUB_EXECUTABLES[executable]))
+@pytest.mark.parametrize("executable", ["uvms_plant", "uvms_planner", "uvms_controller"])
+def test_node_executable_starts_and_refuses_a_bad_parameter(executable: str) -> None:
+    command = command_for(executable, NODE_EXECUTABLES[executable])
+    result = run([*command, "--ros-args", "-p", "scenario:=no_such_scenario"])
     assert result.returncode == 2, result.stderr
-    assert f"{executable}: not implemented yet" in result.stderr
+    assert "no_such_scenario" in result.stderr
+    assert "Traceback" not in result.stderr
 
 
 def test_bench_runs_every_bench_script_and_reports_failures(

@@ -1,0 +1,41 @@
+"""Publishers and subscriptions of the contract's topics, with the contract's type and QoS.
+
+Every endpoint of a node is made here from its msg_defs.topics.Topic, so no node can get a name,
+type or QoS profile wrong. rclpy's default QoS event handlers (they log an incompatible QoS or
+type) are left out: every endpoint of the graph takes its profile from the contract, so there is
+nothing for them to catch, and each handler costs Python time in every wait of a
+single-threaded executor, that is, several times per control step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.node import Node
+from rclpy.publisher import Publisher
+from rclpy.subscription import Subscription
+
+from .topics import Topic
+
+
+def publisher(node: Node, topic: Topic) -> Publisher:
+    """A publisher of ``topic`` on ``node``."""
+    return node.create_publisher(
+        topic.msg_type,
+        topic.name,
+        topic.qos,
+        event_callbacks=PublisherEventCallbacks(use_default_callbacks=False),
+    )
+
+
+def subscription(node: Node, topic: Topic, callback: Callable[[Any], None]) -> Subscription:
+    """A subscription to ``topic`` on ``node``."""
+    return node.create_subscription(
+        topic.msg_type,
+        topic.name,
+        callback,
+        topic.qos,
+        event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False),
+    )

@@ -1,0 +1,335 @@
+"""The parameter interface of the UVMS nodes: declared from the YAML defaults, checked, refused.
+
+Every node ``uvms_<x>`` declares its parameters once, from config/params/<x>.yaml, the single
+source of their default values: the ``uvms_<x>: ros__parameters:`` block merged over the file's
+``/**: ros__parameters:`` block (the planner keeps the parameters of its ROS shell there, because
+PlannerConfig reads its own block whole and refuses keys it does not know). Nested YAML maps
+become dotted names (``c1: {k_p: [...]}`` -> ``c1.k_p``); :func:`nested` turns them back.
+
+What the YAML cannot say, a :class:`ParameterSpec` says: the description with the unit, the range,
+the allowed words, and whether a live change is unsafe (``read_only``: the scenario, the mode,
+description files, the method/controller choice, rates). Every YAML key needs a spec and every
+spec a YAML key, so a parameter is never declared without its descriptor or its default.
+
+Checks, at start-up and on every ``ros2 param set``: the type stays the YAML default's (rclpy), a
+number is finite and inside its range, an array keeps its default's length, a word is one of its
+choices; then the node may check the whole candidate set (``on_change``: it builds its core from
+it and raises ValueError with the reason). A refused change leaves every value as it was (a
+SetParametersResult with successful=False and the reason). At start-up a refused override (``-p``
+or ``--params-file``) raises :class:`ParameterError`, whose one-line text names the parameter; the
+node's ``main`` prints it and exits with CONFIG_ERROR_EXIT_CODE.
+
+``use_sim_time`` is rclpy's own parameter (declared by every Node, default false), so it is not in
+the YAML files: the runner passes ``use_sim_time:=true`` to planner and controller.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Final
+
+import yaml
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
+from rclpy.exceptions import (
+    InvalidParameterTypeException,
+    InvalidParameterValueException,
+    ParameterException,
+)
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from uvms_model.paths import config_dir
+from uvms_model.scenario import Scenario, ScenarioError, load_scenario, scenario_path
+
+CONFIG_ERROR_EXIT_CODE: Final = 2
+"""Exit code of a node whose parameters or scenario are invalid at start-up."""
+
+WILDCARD_BLOCK: Final = "/**"
+_INT64_MAX: Final = 2**63 - 1
+
+
+class ParameterError(ValueError):
+    """A parameter value is refused; the text is ``"parameter '<name>': <reason>"``.
+
+    With an empty name (a core refusing the set of values, its reason naming the key) the text is
+    the reason alone.
+    """
+
+    def __init__(self, name: str, reason: str):
+        super().__init__(f"parameter '{name}': {reason}" if name else reason)
+        self.name, self.reason = name, reason
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """What the YAML default does not say about a parameter.
+
+    description: meaning and unit; minimum/maximum: inclusive bounds of a number or of every
+    element of an array; positive: the value (every element) must be > 0 (minimum is then 0);
+    choices: the allowed words of a string; read_only: no change after start-up.
+    """
+
+    description: str
+    minimum: float | None = None
+    maximum: float | None = None
+    positive: bool = False
+    choices: tuple[str, ...] = ()
+    read_only: bool = False
+
+
+def flatten(block: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Dotted names of a nested parameter mapping: {"c1": {"k_p": v}} -> {"c1.k_p": v}."""
+    flat: dict[str, Any] = {}
+    for key, value in block.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            flat.update(flatten(value, f"{name}."))
+        else:
+            flat[name] = value
+    return flat
+
+
+def nested(values: Mapping[str, Any]) -> dict[str, Any]:
+    """The nested mapping of dotted names (the inverse of :func:`flatten`)."""
+    tree: dict[str, Any] = {}
+    for name, value in values.items():
+        *parents, leaf = name.split(".")
+        node = tree
+        for parent in parents:
+            node = node.setdefault(parent, {})
+        node[leaf] = value
+    return tree
+
+
+def parameter_defaults(node_name: str, path: Path | None = None) -> dict[str, Any]:
+    """Flat defaults of ``node_name`` (``uvms_plant``): its params file's node block over its
+    ``/**`` block. Default file: config/params/<node_name without uvms_>.yaml."""
+    path = path or config_dir() / "params" / f"{node_name.removeprefix('uvms_')}.yaml"
+    data = yaml.safe_load(Path(path).read_text()) or {}
+    merged: dict[str, Any] = {}
+    for block in (WILDCARD_BLOCK, node_name):
+        section = data.get(block, {}) if isinstance(data, Mapping) else {}
+        values = section.get("ros__parameters", {}) if isinstance(section, Mapping) else {}
+        merged.update(flatten(values))
+    if not merged:
+        raise ValueError(f"{path}: no '{node_name}: ros__parameters:' block")
+    return merged
+
+
+def _descriptor(name: str, spec: ParameterSpec, default: Any) -> ParameterDescriptor:
+    descriptor = ParameterDescriptor(
+        name=name, description=spec.description, read_only=spec.read_only
+    )
+    if spec.choices:
+        descriptor.additional_constraints = f"one of: {', '.join(spec.choices)}"
+    elif spec.positive:
+        descriptor.additional_constraints = "every value > 0"
+    low = 0.0 if spec.positive and spec.minimum is None else spec.minimum
+    high = spec.maximum
+    if low is None and high is None:
+        return descriptor
+    is_integer = isinstance(default, int) and not isinstance(default, bool)
+    if is_integer or (isinstance(default, list) and default and isinstance(default[0], int)):
+        descriptor.integer_range = [
+            IntegerRange(
+                from_value=int(low) if low is not None else -_INT64_MAX,
+                to_value=int(high) if high is not None else _INT64_MAX,
+                step=0,
+            )
+        ]
+    else:
+        descriptor.floating_point_range = [
+            FloatingPointRange(
+                from_value=float(low) if low is not None else -math.inf,
+                to_value=float(high) if high is not None else math.inf,
+                step=0.0,
+            )
+        ]
+    return descriptor
+
+
+def check_value(spec: ParameterSpec, default: Any, value: Any) -> str | None:
+    """The reason ``value`` is refused for a parameter of this spec and default, or None."""
+    if spec.choices:
+        if value not in spec.choices:
+            return f"{value!r} is not one of {', '.join(spec.choices)}"
+        return None
+    if isinstance(default, list | tuple) and not isinstance(value, str):
+        values = list(value)
+        if len(values) != len(default):
+            return f"expected {len(default)} values, got {len(values)}"
+    elif isinstance(value, int | float) and not isinstance(value, bool):
+        values = [value]
+    else:
+        return None
+    for i, element in enumerate(values):
+        where = f" (element {i})" if len(values) > 1 or isinstance(default, list) else ""
+        if isinstance(element, bool) or not isinstance(element, int | float):
+            continue
+        if not math.isfinite(element):
+            return f"{element} is not finite{where}"
+        if spec.positive and element <= 0:
+            return f"{element} must be > 0{where}"
+        if spec.minimum is not None and element < spec.minimum:
+            return f"{element} is below the minimum {spec.minimum}{where}"
+        if spec.maximum is not None and element > spec.maximum:
+            return f"{element} is above the maximum {spec.maximum}{where}"
+    return None
+
+
+class NodeParameters:
+    """The declared parameters of one node: current values by dotted name, checked on change.
+
+    Build it with :func:`declare_node_parameters`. ``values`` is the accepted set; it changes only
+    when a whole ``set_parameters`` request passed every check.
+    """
+
+    def __init__(
+        self,
+        node: Node,
+        specs: Mapping[str, ParameterSpec],
+        defaults: Mapping[str, Any],
+        on_change: Callable[[dict[str, Any]], None] | None,
+    ):
+        self._node, self._specs, self._defaults = node, specs, dict(defaults)
+        self._on_change = on_change
+        self._declared = False
+        self._refusal: str | None = None
+        self.values: dict[str, Any] = {}
+
+    def __getitem__(self, name: str) -> Any:
+        return self.values[name]
+
+    def _check(self, parameters: Sequence[Parameter]) -> SetParametersResult:
+        """rclpy's on-set callback: refuse the whole request with the first reason found."""
+        mine = [p for p in parameters if p.name in self._specs]
+        for parameter in mine:
+            name = parameter.name
+            reason = check_value(self._specs[name], self._defaults[name], parameter.value)
+            if reason is not None:
+                self._refusal = reason
+                return SetParametersResult(
+                    successful=False, reason=f"parameter '{parameter.name}': {reason}"
+                )
+        if not self._declared:
+            for parameter in mine:
+                self.values[parameter.name] = _plain(parameter.value)
+            return SetParametersResult(successful=True)
+        if not mine:
+            return SetParametersResult(successful=True)
+        candidate = dict(self.values)
+        candidate.update({p.name: _plain(p.value) for p in mine})
+        if self._on_change is not None:
+            try:
+                self._on_change(candidate)
+            except Exception as error:  # the node's own check: refuse, never half-apply
+                return SetParametersResult(successful=False, reason=str(error))
+        self.values = candidate
+        return SetParametersResult(successful=True)
+
+    def _declare(self) -> None:
+        """Declare one parameter after the other, so that a refusal names its parameter."""
+        self._node.add_on_set_parameters_callback(self._check)
+        _widen_integer_overrides(self._node, self._defaults)
+        for name, default in self._defaults.items():
+            descriptor = _descriptor(name, self._specs[name], default)
+            self._refusal = None
+            try:
+                self._node.declare_parameter(name, _parameter_value(default), descriptor)
+            except InvalidParameterTypeException as error:
+                raise ParameterError(name, _without_suffix(str(error), name)) from None
+            except InvalidParameterValueException as error:
+                reason = self._refusal or _without_suffix(str(error), name).split("Reason: ")[-1]
+                raise ParameterError(name, reason) from None
+            except ParameterException as error:
+                raise ParameterError(name, _without_suffix(str(error), name)) from None
+        self._declared = True
+
+
+def declare_node_parameters(
+    node: Node,
+    node_name: str,
+    specs: Mapping[str, ParameterSpec],
+    *,
+    on_change: Callable[[dict[str, Any]], None] | None = None,
+    defaults_path: Path | None = None,
+) -> NodeParameters:
+    """Declare every parameter of ``node_name`` with its descriptor and YAML default.
+
+    Overrides (``-p``, ``--params-file``, ``parameter_overrides=``) are checked like live
+    changes; the first refused one raises ParameterError. ``on_change(candidate)`` is called with
+    the full candidate value set of a live change after the per-parameter checks and refuses it
+    by raising (its text is the reason). Raises RuntimeError when the specs and the YAML keys
+    differ (a programming error, not a user error).
+    """
+    defaults = parameter_defaults(node_name, defaults_path)
+    missing_spec = sorted(set(defaults) - set(specs))
+    missing_default = sorted(set(specs) - set(defaults))
+    if missing_spec or missing_default:
+        raise RuntimeError(
+            f"{node_name}: parameters without a spec {missing_spec}, "
+            f"specs without a YAML default {missing_default}"
+        )
+    parameters = NodeParameters(node, specs, defaults, on_change)
+    parameters._declare()
+    return parameters
+
+
+def load_scenario_parameter(value: str) -> Scenario:
+    """The scenario of a node's ``scenario`` parameter (a path, or a name in config/scenarios)."""
+    try:
+        return load_scenario(scenario_path(value))
+    except (ScenarioError, OSError) as error:
+        raise ParameterError("scenario", str(error)) from None
+
+
+def _widen_integer_overrides(node: Node, defaults: Mapping[str, Any]) -> None:
+    """Read ``-p duration_s:=5`` as 5.0 where the default is a float (or a float array).
+
+    rclpy types a parameter by its default and refuses an integer override of a double one;
+    on the command line and in YAML files ``5`` for ``5.0`` is a common slip, so a start-up
+    override is widened. (rclpy keeps the overrides in Node._parameter_overrides.)
+    """
+    overrides = getattr(node, "_parameter_overrides", None)
+    if not isinstance(overrides, dict):
+        return
+    for name, default in defaults.items():
+        override = overrides.get(name)
+        if override is None:
+            continue
+        if isinstance(default, float) and override.type_ == Parameter.Type.INTEGER:
+            overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(override.value))
+        elif (
+            isinstance(default, list)
+            and any(isinstance(v, float) for v in default)
+            and override.type_ == Parameter.Type.INTEGER_ARRAY
+        ):
+            values = [float(v) for v in override.value]
+            overrides[name] = Parameter(name, Parameter.Type.DOUBLE_ARRAY, values)
+
+
+def _without_suffix(text: str, name: str) -> str:
+    """An rclpy exception text without the ``": <name>"`` it ends with."""
+    return text.removesuffix(f": {name}")
+
+
+def _parameter_value(default: Any) -> Any:
+    """A YAML default as rclpy takes it (lists of numbers become float or int arrays)."""
+    if isinstance(default, list) and any(isinstance(v, float) for v in default):
+        return [float(v) for v in default]
+    return default
+
+
+def _plain(value: Any) -> Any:
+    """A parameter value as plain Python (rclpy gives arrays as array.array or lists)."""
+    if isinstance(value, str | bool | int | float) or value is None:
+        return value
+    return list(value)

@@ -1,0 +1,118 @@
+"""Fixtures of the in-process node tests: a private ROS context per test, waiting on conditions.
+
+Each test gets its own rclpy.Context on its own domain id (from the process id and a counter), so
+tests running at the same time on this machine (other pytest sessions, the graph tests) do not
+hear each other; discovery stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import time
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import pytest
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+import rclpy  # after the discovery range is set
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+from msg_defs.endpoints import subscription
+from msg_defs.matching import stamp_key
+from msg_defs.topics import DIAGNOSTICS, TOPICS, Topic
+
+_DOMAINS = itertools.count()
+
+
+def unique_domain_id() -> int:
+    """A ROS domain id in 1..100 that differs between tests and, likely, between processes."""
+    return 1 + (os.getpid() * 7 + next(_DOMAINS)) % 100
+
+
+class Ros:
+    """A private context, its executor, and the nodes added to it (destroyed at the end)."""
+
+    def __init__(self, domain_id: int):
+        self.domain_id = domain_id
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.nodes: list[Node] = []
+
+    def listen(self, *topic_names: str) -> Listener:
+        """A Listener of these contract topics (and /diagnostics) on this context."""
+        return self.add(Listener([TOPICS[name] for name in topic_names], context=self.context))
+
+    def restart(self) -> None:
+        """Close everything and start again with a fresh context on the same domain."""
+        self.close()
+        self.__init__(self.domain_id)
+
+    def add(self, node: Node) -> Any:
+        self.executor.add_node(node)
+        self.nodes.append(node)
+        return node
+
+    def spin_until(self, condition: Callable[[], bool], timeout: float, what: str = "") -> None:
+        """Spin until ``condition()`` holds; fail after ``timeout`` seconds of wall time."""
+        deadline = time.monotonic() + timeout
+        while not condition():
+            if time.monotonic() > deadline:
+                pytest.fail(f"timed out after {timeout} s waiting for {what or condition}")
+            self.executor.spin_once(timeout_sec=0.02)
+
+    def spin_for(self, seconds: float) -> None:
+        """Spin for a while (to show that something does NOT happen)."""
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.02)
+
+    def close(self) -> None:
+        for node in self.nodes:
+            self.executor.remove_node(node)
+            node.destroy_node()
+        self.executor.shutdown()
+        rclpy.try_shutdown(context=self.context)
+
+
+@pytest.fixture
+def ros() -> Iterator[Ros]:
+    session = Ros(unique_domain_id())
+    try:
+        yield session
+    finally:
+        session.close()
+
+
+class Listener(Node):
+    """Records every message of the contract topics it is given, and every diagnostic status."""
+
+    def __init__(self, topics: list[Topic], **kwargs: Any):
+        super().__init__("test_listener", **kwargs)
+        self.messages: dict[str, list[Any]] = {topic.name: [] for topic in topics}
+        self.statuses: dict[str, list[Any]] = {}
+        for topic in topics:
+            subscription(self, topic, self.messages[topic.name].append)
+        subscription(self, DIAGNOSTICS, self._on_diagnostics)
+
+    def _on_diagnostics(self, msg: Any) -> None:
+        for status in msg.status:
+            self.statuses.setdefault(status.name, []).append(status)
+
+    def by_stamp(self, topic: str) -> dict[int, Any]:
+        """The first message of each stamp (repeated stamps are the start-up re-publications)."""
+        result: dict[int, Any] = {}
+        for msg in self.messages[topic]:
+            result.setdefault(stamp_key(msg.header.stamp), msg)
+        return result
+
+    def last_status(self, node_name: str) -> Any | None:
+        statuses = self.statuses.get(node_name)
+        return statuses[-1] if statuses else None
+
+    def has_status(self, node_name: str, predicate: Callable[[Any], bool]) -> bool:
+        return any(predicate(status) for status in self.statuses.get(node_name, []))

@@ -1,0 +1,188 @@
+"""NaN or Inf in a state, reference or command is rejected, counted, reported, and never
+reaches an output; no node publishes NaN."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from msg_defs import diagnostics as diag
+from msg_defs.convert import reference_to_messages, state_to_messages, tau_to_messages
+from msg_defs.endpoints import publisher
+from msg_defs.topics import (
+    EE_REFERENCE,
+    JOINT_EFFORT_COMMAND,
+    JOINT_REFERENCE,
+    JOINT_STATES,
+    ODOMETRY,
+    VEHICLE_REFERENCE,
+    WRENCH_COMMAND,
+)
+from uvms_controller.node import ControllerNode
+from uvms_model.scenario import load_scenario, scenario_path
+from uvms_planner.node import PlannerNode
+from uvms_planner.priority import TaskPriorityPlanner
+from uvms_plant.node import PlantNode
+
+OUTPUTS = (
+    "planner/vehicle_reference",
+    "planner/joint_reference",
+    "planner/ee_reference",
+    "planner/internals",
+    "controller/wrench",
+    "controller/joint_effort",
+    "controller/internals",
+)
+
+
+class Feeder(Node):
+    """Publishes hand-made states, references and commands."""
+
+    def __init__(self, **kwargs: Any):
+        super().__init__("test_feeder", **kwargs)
+        self.pubs = {
+            topic.name: publisher(self, topic)
+            for topic in (
+                ODOMETRY,
+                JOINT_STATES,
+                VEHICLE_REFERENCE,
+                JOINT_REFERENCE,
+                EE_REFERENCE,
+                WRENCH_COMMAND,
+                JOINT_EFFORT_COMMAND,
+            )
+        }
+
+    def ready(self, subscribers: int) -> bool:
+        return self.pubs[ODOMETRY.name].get_subscription_count() >= subscribers
+
+    def send(self, *pairs: tuple[str, Any]) -> None:
+        for name, msg in pairs:
+            self.pubs[name].publish(msg)
+
+
+def numbers(msg: Any) -> list[float]:
+    """Every float field of a message, nested (to look for NaN)."""
+    found: list[float] = []
+    for name in msg.get_fields_and_field_types():
+        value = getattr(msg, name)
+        if isinstance(value, float):
+            found.append(value)
+        elif hasattr(value, "get_fields_and_field_types"):
+            found.extend(numbers(value))
+        elif hasattr(value, "__len__") and not isinstance(value, str | bytes):
+            found.extend(float(v) for v in value if isinstance(v, float))
+    return found
+
+
+def rejected(listener: Any, node: str) -> bool:
+    status = listener.last_status(node)
+    return status is not None and int(diag.status_values(status)[diag.REJECTED]) >= 1
+
+
+def test_nan_odometry_is_rejected_counted_reported_and_never_published(ros: Any) -> None:
+    scenario = load_scenario(scenario_path("paper_arc"))
+    joints = scenario.description.arm_joints
+    listener = ros.listen(*OUTPUTS)
+    ros.add(PlannerNode(context=ros.context))
+    ros.add(ControllerNode(context=ros.context))
+    feeder = ros.add(Feeder(context=ros.context))
+    ros.spin_until(lambda: feeder.ready(2), 10.0, "planner and controller to subscribe")
+
+    odometry, joint_states = state_to_messages(scenario.initial_state, joints, 0.0)
+    odometry.pose.pose.position.x = math.nan
+    feeder.send((ODOMETRY.name, odometry), (JOINT_STATES.name, joint_states))
+    ros.spin_until(
+        lambda: rejected(listener, "uvms_planner") and rejected(listener, "uvms_controller"),
+        10.0,
+        "both nodes to report the rejection",
+    )
+    for node in ("uvms_planner", "uvms_controller"):
+        status = listener.last_status(node)
+        assert diag.status_level(status) == diag.Level.WARN
+        assert "not finite" in status.message
+        assert "odometry" in diag.status_values(status)[diag.LAST_REJECTION]
+    assert all(not listener.messages[name] for name in OUTPUTS)
+
+    # A valid state afterwards is answered by both, and nothing published holds NaN.
+    odometry, joint_states = state_to_messages(scenario.initial_state, joints, 0.01)
+    feeder.send((ODOMETRY.name, odometry), (JOINT_STATES.name, joint_states))
+    ros.spin_until(
+        lambda: listener.messages["controller/wrench"], 10.0, "the answer to a valid state"
+    )
+    inf_odometry, joint_states = state_to_messages(scenario.initial_state, joints, 0.02)
+    inf_odometry.twist.twist.angular.z = math.inf
+    feeder.send((ODOMETRY.name, inf_odometry), (JOINT_STATES.name, joint_states))
+    ros.spin_until(
+        lambda: diag.status_values(listener.last_status("uvms_planner"))[diag.REJECTED] == "2",
+        10.0,
+        "the second rejection",
+    )
+    for name in OUTPUTS:
+        for msg in listener.messages[name]:
+            assert all(math.isfinite(v) for v in numbers(msg)), name
+    assert len(listener.by_stamp("planner/ee_reference")) == 1
+    assert len(listener.by_stamp("controller/wrench")) == 1
+
+
+def test_nan_reference_to_the_controller_is_rejected(ros: Any) -> None:
+    scenario = load_scenario(scenario_path("paper_arc"))
+    joints = scenario.description.arm_joints
+    listener = ros.listen("controller/wrench")
+    ros.add(ControllerNode(context=ros.context))
+    feeder = ros.add(Feeder(context=ros.context))
+    ros.spin_until(lambda: feeder.ready(1), 10.0, "the controller to subscribe")
+
+    reference = TaskPriorityPlanner.from_scenario(scenario).update(0.0, scenario.initial_state)
+    vehicle, joint_reference, ee = reference_to_messages(reference.reference, joints, 0.0)
+    joint_reference.velocity[1] = math.nan
+    odometry, joint_states = state_to_messages(scenario.initial_state, joints, 0.0)
+    feeder.send(
+        (ODOMETRY.name, odometry),
+        (JOINT_STATES.name, joint_states),
+        (VEHICLE_REFERENCE.name, vehicle),
+        (JOINT_REFERENCE.name, joint_reference),
+        (EE_REFERENCE.name, ee),
+    )
+    ros.spin_until(lambda: rejected(listener, "uvms_controller"), 10.0, "the rejection")
+    status = listener.last_status("uvms_controller")
+    assert "planner/joint_reference" in diag.status_values(status)[diag.LAST_REJECTION]
+    ros.spin_for(0.2)
+    assert not listener.messages["controller/wrench"]
+
+
+def test_nan_command_to_the_plant_is_rejected_and_never_integrated(ros: Any) -> None:
+    scenario = load_scenario(scenario_path("paper_arc"))
+    joints = scenario.description.arm_joints
+    listener = ros.listen("odometry")
+    plant = ros.add(
+        PlantNode(
+            context=ros.context, parameter_overrides=[Parameter("startup_timeout_s", value=0.0)]
+        )
+    )
+    feeder = ros.add(Feeder(context=ros.context))
+    ros.spin_until(
+        lambda: feeder.pubs[WRENCH_COMMAND.name].get_subscription_count() >= 1,
+        10.0,
+        "the plant to subscribe",
+    )
+    tau = np.zeros(9)
+    tau[2] = math.nan
+    wrench, effort = tau_to_messages(np.zeros(9), joints, 0.0)
+    wrench.wrench.force.z = tau[2]
+    feeder.send((WRENCH_COMMAND.name, wrench), (JOINT_EFFORT_COMMAND.name, effort))
+    ros.spin_until(lambda: rejected(listener, "uvms_plant"), 10.0, "the plant's rejection")
+    assert (
+        "controller/wrench"
+        in diag.status_values(listener.last_status("uvms_plant"))[diag.LAST_REJECTION]
+    )
+    ros.spin_for(0.2)
+    assert plant._k == 0  # still waiting at t = 0: the bad command was not integrated
+    assert all(
+        msg.header.stamp.sec == 0 == msg.header.stamp.nanosec
+        for msg in listener.messages["odometry"]
+    )

@@ -1,0 +1,195 @@
+"""Node parameters: declared from the YAML defaults with descriptors; bad values are refused.
+
+At start-up a refused override raises ParameterError naming the parameter (main() prints it and
+exits 2, see test_processes.py); at run time set_parameters returns the reason and changes
+nothing; read-only parameters cannot change at run time.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import pytest
+from rcl_interfaces.msg import ParameterType
+from rclpy.parameter import Parameter
+
+from msg_defs.parameters import (
+    ParameterError,
+    ParameterSpec,
+    check_value,
+    flatten,
+    nested,
+    parameter_defaults,
+)
+from uvms_controller.node import ControllerNode
+from uvms_planner.node import PlannerNode
+from uvms_plant.node import PlantNode
+
+
+def test_nested_yaml_maps_become_dotted_names_and_back() -> None:
+    block = {"controller": "c1", "c1": {"k_p": [1.0, 2.0], "t": 0.05}}
+    flat = flatten(block)
+    assert flat == {"controller": "c1", "c1.k_p": [1.0, 2.0], "c1.t": 0.05}
+    assert nested(flat) == block
+
+
+def test_defaults_merge_the_node_block_over_the_wildcard_block(tmp_path: Any) -> None:
+    path = tmp_path / "x.yaml"
+    path.write_text(
+        "/**:\n  ros__parameters:\n    scenario: a\n    rate: 1.0\n"
+        "uvms_x:\n  ros__parameters:\n    rate: 2.0\n    c1: {k: [1.0]}\n"
+    )
+    assert parameter_defaults("uvms_x", path) == {"scenario": "a", "rate": 2.0, "c1.k": [1.0]}
+
+
+def test_planner_defaults_hold_the_shell_and_the_core_parameters() -> None:
+    defaults = parameter_defaults("uvms_planner")
+    assert defaults["scenario"] == "paper_arc"
+    assert defaults["method"] == "proposed"
+
+
+@pytest.mark.parametrize(
+    ("spec", "default", "value", "reason"),
+    [
+        (ParameterSpec("gain", minimum=0.0), 1.0, -1.0, "below the minimum"),
+        (ParameterSpec("gain", minimum=0.0), 1.0, math.nan, "not finite"),
+        (ParameterSpec("gain", positive=True), 1.0, 0.0, "must be > 0"),
+        (ParameterSpec("gains", minimum=0.0), [1.0, 1.0], [1.0], "expected 2 values"),
+        (ParameterSpec("gains", minimum=0.0), [1.0, 1.0], [1.0, math.inf], "not finite"),
+        (ParameterSpec("gain", maximum=1.0), 0.5, 1.5, "above the maximum"),
+        (ParameterSpec("mode", choices=("a", "b")), "a", "c", "not one of a, b"),
+    ],
+)
+def test_check_value_gives_the_reason_of_a_refusal(
+    spec: ParameterSpec, default: Any, value: Any, reason: str
+) -> None:
+    assert reason in check_value(spec, default, value)
+    assert check_value(spec, default, default) is None
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "reason"),
+    [
+        ("k_jl", -1.0, "k_jl"),
+        ("k_va", math.nan, "k_va"),
+        ("k_p", [1.0, 1.0, 1.0, 1.0, 1.0], "expected 6 values"),
+        ("method", "newton", "not one of pse, wpse, proposed"),
+        ("scenario", "no_such_scenario", "no_such_scenario.yaml"),
+        ("fixed_gains", [1.0, 1.0, 2.0], "above the maximum 1.0"),
+    ],
+)
+def test_planner_refuses_an_invalid_override_at_start_up_naming_the_parameter(
+    ros: Any, name: str, value: Any, reason: str
+) -> None:
+    with pytest.raises(ParameterError) as error:
+        PlannerNode(context=ros.context, parameter_overrides=[Parameter(name, value=value)])
+    assert error.value.name == name
+    assert f"parameter '{name}'" in str(error.value)
+    assert reason in str(error.value)
+    assert "\n" not in str(error.value)
+
+
+def test_controller_refuses_a_nan_gain_and_a_wrong_length_at_start_up(ros: Any) -> None:
+    with pytest.raises(ParameterError, match=r"parameter 'c1\.k_s': .*not finite"):
+        ControllerNode(
+            context=ros.context,
+            parameter_overrides=[Parameter("c1.k_s", value=[40.0] * 5 + [math.nan])],
+        )
+    with pytest.raises(ParameterError, match=r"parameter 'effort_limit': expected 3 values"):
+        ControllerNode(
+            context=ros.context, parameter_overrides=[Parameter("effort_limit", value=[1.0])]
+        )
+
+
+def test_an_integer_override_of_a_float_parameter_is_read_as_a_float(ros: Any) -> None:
+    plant = ros.add(
+        PlantNode(context=ros.context, parameter_overrides=[Parameter("duration_s", value=1)])
+    )
+    parameter = plant.get_parameter("duration_s")
+    assert parameter.type_ == Parameter.Type.DOUBLE
+    assert parameter.value == 1.0
+
+
+def test_every_parameter_has_a_descriptor_with_a_description(ros: Any) -> None:
+    nodes = [ros.add(cls(context=ros.context)) for cls in (PlantNode, PlannerNode, ControllerNode)]
+    for node in nodes:
+        names = [n for n in node._params.values if n != "use_sim_time"]
+        for descriptor in node.describe_parameters(names):
+            assert descriptor.description, descriptor.name
+    planner, controller = nodes[1], nodes[2]
+    (k_jl,) = planner.describe_parameters(["k_jl"])
+    assert k_jl.floating_point_range[0].from_value == 0.0
+    assert "[1/s]" in k_jl.description
+    (method,) = planner.describe_parameters(["method"])
+    assert method.read_only and method.type == ParameterType.PARAMETER_STRING
+    (k_s,) = controller.describe_parameters(["c1.k_s"])
+    assert k_s.type == ParameterType.PARAMETER_DOUBLE_ARRAY
+
+
+@pytest.mark.parametrize(
+    ("node_class", "parameter", "reason"),
+    [
+        (PlannerNode, Parameter("k_jl", value=-1.0), "out of range"),
+        (PlannerNode, Parameter("k_va", value=math.nan), "out of range"),
+        (PlannerNode, Parameter("k_p", value=[2.0] * 5), "expected 6 values"),
+        (ControllerNode, Parameter("c1.phi", value=[0.05] * 5 + [0.0]), "must be > 0"),
+        (ControllerNode, Parameter("input_timeout_s", value=0.0), "must be > 0"),
+        (PlantNode, Parameter("step_timeout_s", value=math.inf), "not finite"),
+    ],
+)
+def test_an_invalid_live_change_is_refused_with_its_reason_and_changes_nothing(
+    ros: Any, node_class: type, parameter: Parameter, reason: str
+) -> None:
+    node = ros.add(node_class(context=ros.context))
+    before = node.get_parameter(parameter.name).value
+    (result,) = node.set_parameters([parameter])
+    assert not result.successful
+    assert reason in result.reason
+    assert parameter.name in result.reason
+    assert node.get_parameter(parameter.name).value == before
+    assert node._params[parameter.name] == before
+
+
+def test_an_atomic_change_with_one_bad_value_applies_none_of_them(ros: Any) -> None:
+    planner = ros.add(PlannerNode(context=ros.context))
+    result = planner.set_parameters_atomically(
+        [Parameter("k_jl", value=2.0), Parameter("k_va", value=-3.0)]
+    )
+    assert not result.successful
+    assert planner.get_parameter("k_jl").value == 1.0
+    assert planner._pending is None
+
+
+@pytest.mark.parametrize(
+    ("node_class", "parameter"),
+    [
+        (PlannerNode, Parameter("method", value="pse")),
+        (PlannerNode, Parameter("scenario", value="straight_line")),
+        (ControllerNode, Parameter("controller", value="c2")),
+        (ControllerNode, Parameter("mode", value="realtime")),
+        (PlantNode, Parameter("mode", value="realtime")),
+        (PlantNode, Parameter("duration_s", value=3.0)),
+    ],
+)
+def test_a_read_only_parameter_cannot_change_at_run_time(
+    ros: Any, node_class: type, parameter: Parameter
+) -> None:
+    node = ros.add(node_class(context=ros.context))
+    before = node.get_parameter(parameter.name).value
+    (result,) = node.set_parameters([parameter])
+    assert not result.successful
+    assert "read-only" in result.reason
+    assert node.get_parameter(parameter.name).value == before
+
+
+def test_a_valid_gain_change_builds_the_new_core_for_the_next_step(ros: Any) -> None:
+    planner = ros.add(PlannerNode(context=ros.context))
+    (result,) = planner.set_parameters([Parameter("k_jl", value=2.0)])
+    assert result.successful, result.reason
+    assert planner.get_parameter("k_jl").value == 2.0
+    assert planner._pending is not None and planner._pending.config.k_jl == 2.0
+    controller = ros.add(ControllerNode(context=ros.context))
+    (result,) = controller.set_parameters([Parameter("c1.k_s", value=[30.0] * 6)])
+    assert result.successful, result.reason
+    assert list(controller._pending.gains.k_s) == [30.0] * 6

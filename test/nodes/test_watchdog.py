@@ -1,0 +1,178 @@
+"""Real time: the controller's input watchdog and the plant's command timeout.
+
+When the references stop, the controller publishes the failsafe (zero wrench, zero joint torque)
+and reports it on /diagnostics; when they come back it controls again and reports OK. The plant
+in real time integrates with the failsafe while no fresh command pair is there.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from msg_defs import diagnostics as diag
+from msg_defs.convert import (
+    reference_to_messages,
+    state_to_messages,
+    tau_from_messages,
+    tau_to_messages,
+)
+from msg_defs.endpoints import publisher
+from msg_defs.matching import stamp_key
+from msg_defs.topics import (
+    EE_REFERENCE,
+    JOINT_EFFORT_COMMAND,
+    JOINT_REFERENCE,
+    JOINT_STATES,
+    ODOMETRY,
+    VEHICLE_REFERENCE,
+    WRENCH_COMMAND,
+)
+from uvms_controller.node import ControllerNode
+from uvms_model.scenario import load_scenario, scenario_path
+from uvms_planner.priority import TaskPriorityPlanner
+from uvms_plant.node import PlantNode
+
+SCENARIO = load_scenario(scenario_path("paper_arc"))
+JOINTS = SCENARIO.description.arm_joints
+
+
+class Bridge(Node):
+    """Stands in for a vehicle and a planner: state and references every 20 ms of wall time."""
+
+    def __init__(self, **kwargs: Any):
+        super().__init__("test_bridge", **kwargs)
+        self.send_references = True
+        self.sent: set[int] = set()
+        self._pubs = [
+            publisher(self, topic)
+            for topic in (ODOMETRY, JOINT_STATES, VEHICLE_REFERENCE, JOINT_REFERENCE, EE_REFERENCE)
+        ]
+        planner = TaskPriorityPlanner.from_scenario(SCENARIO)
+        self._reference = planner.update(0.0, SCENARIO.initial_state).reference
+        self._k = 0
+        self.create_timer(0.02, self._tick)
+
+    def _tick(self) -> None:
+        self._k += 1
+        t = self._k * 0.02
+        messages = list(state_to_messages(SCENARIO.initial_state, JOINTS, t))
+        if self.send_references:
+            messages += reference_to_messages(self._reference, JOINTS, t)
+            self.sent.add(stamp_key(messages[0].header.stamp))
+        for pub, msg in zip(self._pubs, messages, strict=False):
+            pub.publish(msg)
+
+
+def commands(listener: Any) -> list[tuple[int, np.ndarray]]:
+    """(stamp, τ) of each wrench + joint effort pair, in arrival order of the wrench."""
+    efforts = listener.by_stamp("controller/joint_effort")
+    return [
+        (key, tau_from_messages(wrench, efforts[key], JOINTS))
+        for key, wrench in listener.by_stamp("controller/wrench").items()
+        if key in efforts
+    ]
+
+
+def level(listener: Any, node: str = "uvms_controller") -> diag.Level | None:
+    status = listener.last_status(node)
+    return None if status is None else diag.status_level(status)
+
+
+def test_controller_publishes_the_failsafe_without_references_and_recovers(ros: Any) -> None:
+    listener = ros.listen("controller/wrench", "controller/joint_effort")
+    ros.add(
+        ControllerNode(
+            context=ros.context,
+            parameter_overrides=[
+                Parameter("mode", value="realtime"),
+                Parameter("input_timeout_s", value=0.15),
+            ],
+        )
+    )
+    bridge = ros.add(Bridge(context=ros.context))
+
+    def answered() -> list[np.ndarray]:
+        return [tau for key, tau in commands(listener) if key in bridge.sent]
+
+    def failsafes() -> list[np.ndarray]:
+        return [tau for key, tau in commands(listener) if key not in bridge.sent]
+
+    ros.spin_until(lambda: len(answered()) >= 5, 15.0, "five controlled steps")
+    assert all(np.any(tau != 0) for tau in answered())
+    ros.spin_until(lambda: level(listener) == diag.Level.OK, 5.0, "the controller's OK")
+
+    earlier = len(failsafes())  # from start-up, before the first inputs
+    bridge.send_references = False
+    stopped = time.monotonic()
+    ros.spin_until(lambda: len(failsafes()) >= earlier + 3, 5.0, "the failsafe")
+    assert time.monotonic() - stopped >= 0.15
+    assert all(np.all(tau == 0) for tau in failsafes())
+    status = listener.last_status("uvms_controller")
+    assert diag.status_level(status) == diag.Level.STALE
+    assert "no references" in status.message and "failsafe" in status.message
+    assert diag.status_values(status)[diag.FAILSAFE] == "true"
+
+    before = len(answered())
+    bridge.send_references = True
+    ros.spin_until(lambda: len(answered()) >= before + 3, 5.0, "control to come back")
+    assert all(np.any(tau != 0) for tau in answered()[before:])
+    status = listener.last_status("uvms_controller")
+    assert diag.status_level(status) == diag.Level.OK
+    assert status.message == "running"
+
+
+class CommandSource(Node):
+    """Answers every state with a constant command pair while ``answering``."""
+
+    def __init__(self, **kwargs: Any):
+        super().__init__("test_commands", **kwargs)
+        self.answering = True
+        self._wrench = publisher(self, WRENCH_COMMAND)
+        self._effort = publisher(self, JOINT_EFFORT_COMMAND)
+        self.create_subscription(ODOMETRY.msg_type, ODOMETRY.name, self._on_state, ODOMETRY.qos)
+
+    def _on_state(self, msg: Any) -> None:
+        if self.answering:
+            tau = np.zeros(9)
+            tau[2] = 10.0
+            wrench, effort = tau_to_messages(tau, JOINTS, msg.header.stamp)
+            self._wrench.publish(wrench)
+            self._effort.publish(effort)
+
+
+def test_realtime_plant_uses_the_failsafe_when_commands_are_old(ros: Any) -> None:
+    listener = ros.listen("plant/thrusters")
+    ros.add(
+        PlantNode(
+            context=ros.context,
+            parameter_overrides=[
+                Parameter("mode", value="realtime"),
+                Parameter("command_timeout_s", value=0.1),
+                Parameter("exit_on_finish", value=False),
+            ],
+        )
+    )
+    source = ros.add(CommandSource(context=ros.context))
+
+    def thrust() -> np.ndarray:
+        return np.array(listener.messages["plant/thrusters"][-1].effort)
+
+    ros.spin_until(
+        lambda: level(listener, "uvms_plant") == diag.Level.OK, 10.0, "the plant to get commands"
+    )
+    ros.spin_until(lambda: np.any(thrust() != 0), 5.0, "thrust from the command")
+    source.answering = False
+    ros.spin_until(
+        lambda: level(listener, "uvms_plant") == diag.Level.STALE, 5.0, "the plant's failsafe"
+    )
+    assert "failsafe" in listener.last_status("uvms_plant").message
+    ros.spin_until(lambda: np.all(thrust() == 0), 5.0, "zero thrust")
+    source.answering = True
+    ros.spin_until(
+        lambda: level(listener, "uvms_plant") == diag.Level.OK, 5.0, "the plant to recover"
+    )

@@ -1,0 +1,59 @@
+"""The ROS parameters of the plant node: meaning, unit, range.
+
+The defaults are in config/params/plant.yaml (msg_defs.parameters).
+"""
+
+from typing import Final
+
+from msg_defs.parameters import ParameterSpec
+
+NODE_NAME: Final = "uvms_plant"
+MODES: Final = ("lockstep", "realtime")
+
+PARAMETERS: Final = {
+    "scenario": ParameterSpec(
+        "scenario YAML file, or a scenario name in config/scenarios (e.g. paper_arc)",
+        read_only=True,
+    ),
+    "mode": ParameterSpec(
+        "lockstep: the plant owns time and waits for each step's commands; realtime: a "
+        "wall-clock timer integrates with the latest command (zero-order hold)",
+        choices=MODES,
+        read_only=True,
+    ),
+    "duration_s": ParameterSpec(
+        "simulated run length [s]; 0 runs the scenario's duration_s", minimum=0.0, read_only=True
+    ),
+    "step_timeout_s": ParameterSpec(
+        "lockstep: wall time [s] to wait for a step's commands before the step is counted as "
+        "missed and integrated with the failsafe (zero wrench, zero joint torque)",
+        positive=True,
+    ),
+    "startup_timeout_s": ParameterSpec(
+        "lockstep: wall time [s] to wait for the first commands while re-publishing the initial "
+        "state; 0 waits forever",
+        minimum=0.0,
+    ),
+    "republish_period_s": ParameterSpec(
+        "lockstep: wall-time period [s] of the initial-state re-publication before the first "
+        "command",
+        positive=True,
+        read_only=True,
+    ),
+    "max_missed_steps": ParameterSpec(
+        "lockstep: stop the run (ERROR 'aborted' on /diagnostics, exit code 1) after this many "
+        "missed steps; 0 never stops",
+        minimum=0,
+    ),
+    "command_timeout_s": ParameterSpec(
+        "realtime: wall time [s] after which the last command is replaced by the failsafe "
+        "(zero wrench, zero joint torque)",
+        positive=True,
+    ),
+    "exit_on_finish": ParameterSpec(
+        "exit with code 0 once the end of the run is reported on /diagnostics ('finished')"
+    ),
+    "diagnostics_period_s": ParameterSpec(
+        "wall-time period [s] of the /diagnostics report", positive=True, read_only=True
+    ),
+}
