@@ -4,24 +4,12 @@ Prints the median and p90 over repeated calls for each planner method and each c
 Target (issue 3): under 300 µs each in Python.
 """
 
-import time
-
 import numpy as np
+from timing import times_us
 
 from uvms_bringup.closed_loop import CASES, build_planner
 from uvms_controller.factory import controller_from_params
 from uvms_model.scenario import load_scenario, scenario_path
-
-
-def _times(fn, repeats: int) -> np.ndarray:
-    for _ in range(20):
-        fn()
-    out = np.empty(repeats)
-    for i in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        out[i] = time.perf_counter() - t0
-    return out * 1e6
 
 
 def main() -> None:
@@ -32,7 +20,7 @@ def main() -> None:
     for name, case in CASES.items():
         planner = build_planner(scenario, case)
         references[case.controller] = planner.update(1.0, state).reference
-        t = _times(lambda planner=planner: planner.update(1.0, state), 2000)
+        t = times_us(lambda planner=planner: planner.update(1.0, state), 2000)
         print(
             f"  planner {case.method:8s} {case.feedback:10s} {np.median(t):7.1f} / "
             f"{np.percentile(t, 90):7.1f}   ({name})"
@@ -40,7 +28,7 @@ def main() -> None:
     for controller in ("c1", "c2"):
         ctrl = controller_from_params(scenario, controller)
         ref = references[controller]
-        t = _times(lambda ctrl=ctrl, ref=ref: ctrl.update(state, ref), 2000)
+        t = times_us(lambda ctrl=ctrl, ref=ref: ctrl.update(state, ref), 2000)
         print(
             f"  controller {controller}             {np.median(t):7.1f} / "
             f"{np.percentile(t, 90):7.1f}"

@@ -4,26 +4,14 @@ Prints median and p90 wall times over repeated calls, and what a 30 s run at 1 k
 Target (issue 2): an RK4 step under 200 µs, so 30 s simulated at 1 kHz costs under 6 s.
 """
 
-import time
-
 import numpy as np
+from timing import times_us
 
 from uvms_model.description import load_description
 from uvms_model.dynamics import Dynamics
 from uvms_model.kinematics import Kinematics
 from uvms_model.state import UvmsState
 from uvms_plant.integrator import Rk4Integrator, state_to_vector
-
-
-def _times(fn, repeats: int) -> np.ndarray:
-    for _ in range(50):
-        fn()
-    out = np.empty(repeats)
-    for i in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        out[i] = time.perf_counter() - t0
-    return out * 1e6
 
 
 def main() -> None:
@@ -47,9 +35,9 @@ def main() -> None:
     }
     print("uvms_model benchmark (median / p90 over 2000 calls, µs)")
     for name, fn in cases.items():
-        t = _times(fn, 2000)
+        t = times_us(fn, 2000)
         print(f"  {name:32s} {np.median(t):8.1f} / {np.percentile(t, 90):8.1f}")
-    rk4 = np.median(_times(cases["RK4 plant step, dt = 1 ms"], 2000))
+    rk4 = np.median(times_us(cases["RK4 plant step, dt = 1 ms"], 2000))
     verdict = "meets" if rk4 < 200.0 else "misses"
     print(f"  30 s at 1 kHz: {rk4 * 30000 / 1e6:.1f} s of RK4 ({verdict} the 200 µs/step target)")
 

@@ -59,6 +59,23 @@ class ClosedLoopResult:
     series: dict[str, np.ndarray]
     metrics: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def record(self) -> RunRecord:
+        """The series as the RunRecord of metrics and figures (true EE pose, commanded τ)."""
+        s = self.series
+        return RunRecord(
+            t=s["t"],
+            p_ee=s["p_ee"],
+            R_ee=s["R_ee"],
+            p_d=s["p_d"],
+            R_d=s["R_d"],
+            quat=s["quat"],
+            zeta=s["zeta"],
+            q=s["q"],
+            tau=s["tau"],
+            thruster_saturated=s["thruster_saturated"].astype(bool),
+        )
+
 
 def run_case(
     scenario: Scenario,
@@ -117,28 +134,16 @@ def run_case(
         if progress is not None and k % round(1.0 / dt) == 0:
             progress(t, scenario.duration_s)
     wall = time.perf_counter() - wall0
-    series = {key: np.array(value) for key, value in rows.items()}
-    record = RunRecord(
-        t=series["t"],
-        p_ee=series["p_ee"],
-        R_ee=series["R_ee"],
-        p_d=series["p_d"],
-        R_d=series["R_d"],
-        quat=series["quat"],
-        zeta=series["zeta"],
-        q=series["q"],
-        tau=series["tau"],
-        thruster_saturated=series["thruster_saturated"].astype(bool),
-    )
+    result = ClosedLoopResult(case_name, scenario.name, {k: np.array(v) for k, v in rows.items()})
     description = scenario.description
-    metrics = {
+    result.metrics = {
         "case": case_name,
         "scenario": scenario.name,
-        **compute_metrics(record, description.q_min, description.q_max, dt),
+        **compute_metrics(result.record, description.q_min, description.q_max, dt),
         "wall_time_s": wall,
         "real_time_factor": scenario.duration_s / wall if wall > 0 else None,
         "missed_steps": 0,  # in one process no answer can be missed (the graph counts timeouts)
-        "failsafe_steps": int(np.count_nonzero(series["valid"] == 0)),
+        "failsafe_steps": int(np.count_nonzero(result.series["valid"] == 0)),
         "internals_names": list(plan.internals),
     }
-    return ClosedLoopResult(case_name, scenario.name, series, metrics)
+    return result

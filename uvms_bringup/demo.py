@@ -15,25 +15,8 @@ from pathlib import Path
 
 from uvms_analysis.compare import comparison
 from uvms_analysis.figures import plot_comparison, plot_run
-from uvms_analysis.metrics import RunRecord
 from uvms_bringup.closed_loop import CASES, ClosedLoopResult, run_case
 from uvms_model.scenario import ScenarioError, load_scenario, scenario_path
-
-
-def _record(result: ClosedLoopResult) -> RunRecord:
-    s = result.series
-    return RunRecord(
-        t=s["t"],
-        p_ee=s["p_ee"],
-        R_ee=s["R_ee"],
-        p_d=s["p_d"],
-        R_d=s["R_d"],
-        quat=s["quat"],
-        zeta=s["zeta"],
-        q=s["q"],
-        tau=s["tau"],
-        thruster_saturated=s["thruster_saturated"].astype(bool),
-    )
 
 
 def _gains(result: ClosedLoopResult) -> dict:
@@ -76,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
         out.mkdir(parents=True, exist_ok=True)
         m = {k: v for k, v in result.metrics.items() if k != "internals_names"}
         (out / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
-        record = _record(result)
+        record = result.record
         plot_run(
             record,
             out,

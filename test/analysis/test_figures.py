@@ -9,7 +9,7 @@ import pytest
 from uvms_analysis.compare import comparison
 from uvms_analysis.figures import plot_comparison, plot_run
 from uvms_bringup.closed_loop import run_case
-from uvms_bringup.demo import _gains, _record
+from uvms_bringup.demo import _gains
 from uvms_model.scenario import load_scenario, scenario_path
 
 
@@ -26,7 +26,7 @@ def _not_blank(path):
 
 def test_run_figures_exist_and_are_not_blank(result, tmp_path):
     files = plot_run(
-        _record(result),
+        result.record,
         tmp_path,
         "proposed_c1",
         vehicle_p=result.series["p"],
@@ -41,7 +41,7 @@ def test_run_figures_exist_and_are_not_blank(result, tmp_path):
 
 
 def test_comparison_figure_and_table(result, tmp_path):
-    (figure,) = plot_comparison({"a": _record(result), "b": _record(result)}, tmp_path)
+    (figure,) = plot_comparison({"a": result.record, "b": result.record}, tmp_path)
     assert _not_blank(figure)
     table, data = comparison({"proposed_c1": result.metrics, "pse_c1": result.metrics})
     assert table.count("\n") == 2 + 2 + 2  # header, rule, and per case ours + the article's
