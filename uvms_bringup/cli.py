@@ -1,8 +1,9 @@
 """The `uvms` command line: run the graph, analyse or replay a bag, run the benchmarks.
 
-``uvms run``, ``uvms analyse`` and ``uvms replay`` are placeholders until the runner, recorder and
-analysis exist; ``uvms bench`` runs every ``bench/bench_*.py`` script of a source checkout with
-the current interpreter. Started as ``uvms ...`` (pip), ``ros2 run uvms uvms ...`` (colcon) or
+``uvms run`` starts the node graph for a scenario and a case (uvms_bringup.runner) and leaves the
+bag, the logs and metrics.json; ``uvms analyse`` and ``uvms replay`` are placeholders until issue
+5; ``uvms bench`` runs every ``bench/bench_*.py`` script of a source checkout with the current
+interpreter. Started as ``uvms ...`` (pip), ``ros2 run uvms uvms ...`` (colcon) or
 ``python -m uvms_bringup.cli ...``.
 """
 
@@ -15,12 +16,12 @@ from collections.abc import Sequence
 from pathlib import Path
 
 NOT_IMPLEMENTED_EXIT_CODE = 2
+USAGE_EXIT_CODE = 2  # as argparse
 
 CASES = ("pse_c1", "wpse_c1", "proposed_c1", "proposed_c2", "all")
 
 # Sub-commands still waiting for their issue: name -> where the work is tracked.
 PENDING = {
-    "run": "issue 4: the node graph and the runner",
     "analyse": "issue 5: bag analysis and replay",
     "replay": "issue 5: bag analysis and replay",
 }
@@ -40,7 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
         ),
         epilog=(
             "examples:\n"
-            "  uvms run --scenario config/scenarios/arc.yaml --case all --out out/arc\n"
+            "  uvms run --scenario paper_arc --case all --out out/arc\n"
             "  uvms analyse out/arc/proposed_c1/bag --out out/arc/proposed_c1\n"
             "  uvms bench"
         ),
@@ -53,14 +54,45 @@ def build_parser() -> argparse.ArgumentParser:
         help="run a scenario: plant, planner, controller and recorder as separate processes",
         description=(
             "Start plant, planner, controller and MCAP recorder as separate processes on a "
-            "private ROS domain, run the scenario to its end, stop them, then analyse the bag "
-            "into <out>/metrics.json and figures. --case all runs the article's four cases "
-            f"side by side and writes a comparison. (Not implemented yet: {PENDING['run']}.)"
+            "private ROS domain, run the scenario to its end, stop them, then compute "
+            "<out>/<case>/metrics.json from the bag. <out>/<case>/ holds the bag folder, the "
+            "nodes' logs and parameters.yaml. --case all runs the article's four cases and "
+            "writes <out>/comparison.json. Exit code 0 on success, 1 when a run failed (a node "
+            "died, a timeout, an unreadable bag), 130 after Ctrl-C."
         ),
     )
-    run.add_argument("--scenario", type=Path, help="scenario YAML, e.g. config/scenarios/arc.yaml")
-    run.add_argument("--case", choices=CASES, help="planner/controller case, or all four")
-    run.add_argument("--out", type=Path, help="output folder for the bag, metrics and figures")
+    run.add_argument(
+        "--scenario",
+        required=True,
+        help="scenario YAML file, or a name in config/scenarios (e.g. paper_arc)",
+    )
+    run.add_argument(
+        "--case", required=True, choices=CASES, help="planner/controller case, or all four"
+    )
+    run.add_argument(
+        "--out", required=True, type=Path, help="output folder (one sub-folder per case)"
+    )
+    run.add_argument(
+        "--mode",
+        choices=("lockstep", "realtime"),
+        default="lockstep",
+        help="lockstep: the plant waits for each step's commands (default, reproducible); "
+        "realtime: the plant integrates on the wall clock",
+    )
+    run.add_argument(
+        "--timeout",
+        type=float,
+        metavar="S",
+        help="wall-time limit of each run [s] (default: 120 s + 10 x the simulated time in "
+        "lockstep, 1.5 x in real time)",
+    )
+    run.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        metavar="N",
+        help="with --case all: run N cases at a time (default 1; 2 suits two cores in lockstep)",
+    )
 
     analyse = commands.add_parser(
         "analyse",
@@ -146,11 +178,35 @@ def run_bench(names: Sequence[str] = (), bench_dir: Path = BENCH_DIR) -> int:
     return 0
 
 
+def run_graph(args: argparse.Namespace) -> int:
+    """`uvms run`: the runner for one case or all four; its exit code."""
+    from uvms_bringup.runner import EXIT_INTERRUPTED, run_cases
+
+    cases = [case for case in CASES if case != "all"] if args.case == "all" else [args.case]
+    if args.timeout is not None and args.timeout <= 0:
+        print("uvms run: --timeout must be positive", file=sys.stderr)
+        return USAGE_EXIT_CODE
+    try:
+        return run_cases(
+            args.scenario,
+            cases,
+            args.out,
+            mode=args.mode,
+            timeout_s=args.timeout,
+            jobs=max(1, args.jobs),
+        )
+    except KeyboardInterrupt:
+        print("uvms run: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Parse ``argv`` (default: the process arguments) and run the sub-command; return its code."""
     args = build_parser().parse_args(argv)
     if args.command == "bench":
         return run_bench(args.names)
+    if args.command == "run":
+        return run_graph(args)
     print(f"uvms {args.command}: not implemented yet ({PENDING[args.command]})", file=sys.stderr)
     return NOT_IMPLEMENTED_EXIT_CODE
 

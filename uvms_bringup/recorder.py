@@ -1,19 +1,549 @@
-"""MCAP recorder node of the UVMS graph; a placeholder until issue 4 (the node graph).
+"""MCAP recorder node of the UVMS graph (ARCHITECTURE.md 5): the contract topics into a bag.
 
-The executable exists already (`ros2 run uvms uvms_recorder`, `uvms_recorder`) so that packaging
-can be tested; it refuses to run until the recorder is written.
+``uvms_recorder --ros-args -p output:=out/run/bag [-p topics:=[...]] [-p scenario:=paper_arc]
+[-p parameters_file:=params.yaml]`` subscribes to every topic of msg_defs.TOPICS (or the listed
+ones) as raw CDR bytes, each with its contract QoS (its reliability and durability; the keep-last
+queue is deeper, RECORD_DEPTH, so that a recorder behind for a moment loses nothing), and writes
+a rosbag2 folder (metadata.yaml, version 9) holding one MCAP file, with rosbags' Writer.
+
+What is stored:
+
+* every message once, as received (serialized bytes untouched). Its bag timestamp (MCAP log and
+  publish time) is the message's own stamp: ``header.stamp`` (all contract types but Clock) or
+  ``clock`` (/clock), i.e. simulated time in a sim-time graph. No receive time is stored in the
+  bag, so two lockstep runs give the same bag contents; the optional ``receive_times`` file
+  (parameter) keeps the recorder's receive time of each message for timing analysis only.
+* a repeat, a message whose bytes equal the previous message of its topic (the plant re-publishes
+  the initial state until the first command arrives, and whoever answers it may answer twice), is
+  recorded once; how many were dropped per topic goes into the ``recorder`` metadata entry.
+* per topic (connection): the type, its type description hash and message definition, and the
+  offered QoS profiles of the publishers known when the first message arrived (rosbag2 YAML
+  format; the contract profile when the graph reports none).
+* rosbag2 ``custom_data`` (metadata.yaml and the MCAP ``rosbag2`` metadata record), all strings:
+  ``scenario`` (the scenario YAML with ``extends`` resolved, loadable by load_scenario),
+  ``scenario_file`` (the file as given), ``scenario_name``, ``parameters`` (the ROS parameter YAML
+  of the run's nodes, from ``parameters_file`` as it reads on close, else this node's own
+  parameters), ``git_revision`` (``<sha>[-dirty]`` of the source tree, or the ``git_revision``
+  parameter) and ``recorder`` (YAML: namespace, topics, message and repeat counts).
+
+Chunks: messages are gathered in MCAP chunks (zstd-compressed unless ``compression:=none``) that
+are closed and flushed to the file every ``chunk_interval_s`` of wall time or ``chunk_kib`` of
+data, so a killed recorder loses at most its last chunk (the file then lacks its summary and
+metadata.yaml: uvms_analysis.bag.recover_bag rebuilds them from the complete chunks).
+
+SIGINT and SIGTERM stop the recording: the recorder keeps taking messages until none has arrived
+for a short quiet period (the queues drain), closes the bag and exits 0. The node reports on
+/diagnostics (about 1 Hz, and at once when its matched publishers change): messages so far and,
+per topic, the publishers it is matched with (``matched <topic>``), which the runner uses to
+start the graph in a safe order.
 """
 
-import sys
+from __future__ import annotations
 
-NOT_IMPLEMENTED_EXIT_CODE = 2
+import contextlib
+import signal
+import struct
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, ClassVar, Final
+
+import yaml
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability
+from rosbags.interfaces import QosTime as RosbagsTime
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+from rosbags.rosbag2.errors import WriterError
+from rosbags.rosbag2.storage_mcap import McapWriter
+from rosbags.typesys import Stores, get_typestore
+
+from msg_defs.topics import DIAGNOSTICS, TOPICS, type_name
+
+NODE_NAME: Final = "uvms_recorder"
+
+# custom_data keys (rosbag2 metadata, all values are strings)
+SCENARIO_KEY: Final = "scenario"
+SCENARIO_FILE_KEY: Final = "scenario_file"
+SCENARIO_NAME_KEY: Final = "scenario_name"
+PARAMETERS_KEY: Final = "parameters"
+GIT_REVISION_KEY: Final = "git_revision"
+RECORDER_KEY: Final = "recorder"
+
+DEFAULT_CHUNK_KIB: Final = 512
+DEFAULT_CHUNK_INTERVAL_S: Final = 1.0
+# After SIGINT/SIGTERM: stop once no message arrived for QUIET_S, at the latest after DRAIN_MAX_S.
+QUIET_S: Final = 0.3
+DRAIN_MAX_S: Final = 5.0
+STATUS_PERIOD_S: Final = 1.0
+MATCH_CHECK_S: Final = 0.05
+# Keep-last depth of the recorder's subscriptions: the contract's reliability and durability, but
+# a deep queue, so that a recorder falling behind for a moment (the graph does not wait for it)
+# loses nothing; /clock's contract depth of 1 would drop every message not taken at once.
+RECORD_DEPTH: Final = 1000
+
+_SOURCE_ROOT: Final = Path(__file__).resolve().parent.parent
+_NANOSECONDS_PER_SECOND: Final = 1_000_000_000
+
+
+class RecorderError(RuntimeError):
+    """The recorder cannot start or write (bad parameter, existing output, disk error)."""
+
+
+# --- what goes into the bag ----------------------------------------------------------------------
+
+
+def message_stamp_ns(data: bytes | memoryview) -> int | None:
+    """The stamp [ns] of a serialized contract message, None if it is too short to have one.
+
+    Every contract type starts with a builtin_interfaces/Time (``header.stamp``, or ``clock`` of
+    rosgraph_msgs/Clock), which CDR puts right after the 4-byte encapsulation header: int32 sec,
+    uint32 nanosec, in the byte order the encapsulation names.
+    """
+    if len(data) < 12:
+        return None
+    order = "<" if data[1] == 1 else ">"
+    sec, nanosec = struct.unpack_from(f"{order}iI", data, 4)
+    return sec * _NANOSECONDS_PER_SECOND + nanosec
+
+
+def git_revision(root: Path = _SOURCE_ROOT) -> str:
+    """``<sha>`` of the git checkout at ``root`` (``-dirty`` appended if it has changes), else
+    ``unknown`` (an installed package, or no git)."""
+    try:
+        sha = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
+        status = subprocess.run(
+            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return f"{sha}-dirty" if status else sha
+
+
+def scenario_metadata(name_or_path: str) -> dict[str, str]:
+    """custom_data entries of a scenario: the resolved YAML, the file as given, the name.
+
+    Raises RecorderError when the scenario does not load.
+    """
+    from uvms_model.scenario import ScenarioError, load_scenario, scenario_path
+
+    path = scenario_path(name_or_path)
+    try:
+        scenario = load_scenario(path)
+        text = Path(path).read_text()
+    except (ScenarioError, OSError) as error:
+        raise RecorderError(f"parameter 'scenario': {error}") from None
+    resolved = yaml.safe_dump(dict(scenario.raw), sort_keys=False)
+    return {SCENARIO_KEY: resolved, SCENARIO_FILE_KEY: text, SCENARIO_NAME_KEY: scenario.name}
+
+
+def _rosbags_time(duration_ns: int) -> RosbagsTime:
+    sec, nsec = divmod(int(duration_ns), _NANOSECONDS_PER_SECOND)
+    return RosbagsTime(sec, nsec)
+
+
+def rosbags_qos(profile: QoSProfile) -> Qos:
+    """The rosbags Qos (what rosbag2 writes as offered_qos_profiles) of an rclpy QoSProfile."""
+    return Qos(
+        history=QosHistory[profile.history.name],
+        depth=int(profile.depth),
+        reliability=QosReliability[profile.reliability.name],
+        durability=QosDurability[profile.durability.name],
+        deadline=_rosbags_time(profile.deadline.nanoseconds),
+        lifespan=_rosbags_time(profile.lifespan.nanoseconds),
+        liveliness=QosLiveliness[profile.liveliness.name],
+        liveliness_lease_duration=_rosbags_time(profile.liveliness_lease_duration.nanoseconds),
+        avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions),
+    )
+
+
+# --- the bag -------------------------------------------------------------------------------------
+
+
+class _ChunkedMcapWriter(McapWriter):
+    """rosbags' MCAP storage, closing a chunk at ``chunk_bytes`` or ``chunk_interval_s`` of age and
+    flushing the file after every chunk (rosbags alone closes chunks at 1 MiB, unflushed)."""
+
+    chunk_bytes: int = DEFAULT_CHUNK_KIB * 1024
+    chunk_interval_s: float = DEFAULT_CHUNK_INTERVAL_S
+    _chunk_opened: float | None = None
+
+    def write(self, connection: Any, timestamp: int, data: bytes | memoryview) -> None:
+        if self._chunk_opened is None:
+            self._chunk_opened = time.monotonic()
+        super().write(connection, timestamp, data)
+        if self.chunk.bio.tell() >= self.chunk_bytes:
+            self.close_chunk()
+
+    def close_chunk(self) -> None:
+        super().close_chunk()
+        self.bio.flush()
+        self._chunk_opened = None
+
+    def close_chunk_if_old(self) -> None:
+        """Close the open chunk when it is older than chunk_interval_s (called by a timer)."""
+        opened = self._chunk_opened
+        if opened is not None and time.monotonic() - opened >= self.chunk_interval_s:
+            self.close_chunk()
+
+
+class _Writer(Writer):
+    STORAGE_PLUGINS: ClassVar = {**Writer.STORAGE_PLUGINS, StoragePlugin.MCAP: _ChunkedMcapWriter}
+
+
+class BagWriter:
+    """One rosbag2 MCAP bag (version 9): connections by topic name, repeats dropped, counts kept.
+
+    ``open()`` creates the folder (it must not exist); ``write`` records a message unless it
+    repeats the previous one of its topic; ``close(custom_data)`` writes the summary and
+    metadata.yaml. Not thread-safe: call it from one thread.
+    """
+
+    def __init__(
+        self,
+        path: Path,
+        *,
+        compress: bool = True,
+        chunk_kib: int = DEFAULT_CHUNK_KIB,
+        chunk_interval_s: float = DEFAULT_CHUNK_INTERVAL_S,
+    ):
+        self.path = Path(path)
+        try:
+            self._writer = _Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        except WriterError as error:
+            raise RecorderError(f"cannot create the bag: {error}") from None
+        if compress:
+            self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        self._chunk_kib, self._chunk_interval_s = chunk_kib, chunk_interval_s
+        self._typestore = get_typestore(Stores.ROS2_JAZZY)
+        self._connections: dict[str, Any] = {}
+        self._last: dict[str, bytes] = {}
+        self.counts: dict[str, int] = {}
+        self.repeats: dict[str, int] = {}
+        self._open = False
+
+    def open(self) -> None:
+        """Create the bag folder and its MCAP file (RecorderError when it exists)."""
+        try:
+            self._writer.open()
+        except (WriterError, OSError) as error:
+            raise RecorderError(f"cannot create the bag: {error}") from None
+        storage = self._writer.storage
+        assert isinstance(storage, _ChunkedMcapWriter)
+        storage.chunk_bytes = self._chunk_kib * 1024
+        storage.chunk_interval_s = self._chunk_interval_s
+        self._open = True
+
+    def has_topic(self, topic: str) -> bool:
+        return topic in self._connections
+
+    def add_topic(self, topic: str, msgtype: str, offered_qos: Sequence[Qos]) -> None:
+        """A connection for ``topic`` (absolute name) of ``msgtype`` (``pkg/msg/Type``)."""
+        self._connections[topic] = self._writer.add_connection(
+            topic, msgtype, typestore=self._typestore, offered_qos_profiles=list(offered_qos)
+        )
+        self.counts[topic] = 0
+        self.repeats[topic] = 0
+
+    def write(self, topic: str, timestamp_ns: int, data: bytes) -> bool:
+        """Record one message of an added topic; False (not recorded) when it is a repeat."""
+        if self._last.get(topic) == data:
+            self.repeats[topic] += 1
+            return False
+        self._last[topic] = data
+        self._writer.write(self._connections[topic], timestamp_ns, data)
+        self.counts[topic] += 1
+        return True
+
+    def close_chunk_if_old(self) -> None:
+        storage = self._writer.storage
+        if isinstance(storage, _ChunkedMcapWriter):
+            storage.close_chunk_if_old()
+
+    def close(self, custom_data: dict[str, str]) -> None:
+        """Write the last chunk, the MCAP summary and metadata.yaml with ``custom_data``."""
+        if not self._open:
+            return
+        self._open = False
+        for key, value in custom_data.items():
+            self._writer.set_custom_data(key, value)
+        self._writer.close()
+
+
+# --- the node ------------------------------------------------------------------------------------
+
+
+def _descriptor(description: str, kind: int) -> ParameterDescriptor:
+    return ParameterDescriptor(description=description, type=kind, read_only=True)
+
+
+class RecorderNode(Node):
+    """Records the contract topics into a rosbag2 MCAP bag until asked to stop."""
+
+    def __init__(self, **kwargs: Any):
+        super().__init__(NODE_NAME, **kwargs)
+        string, strings = ParameterType.PARAMETER_STRING, ParameterType.PARAMETER_STRING_ARRAY
+        declare = self.declare_parameter
+        output = declare(
+            "output", "", _descriptor("bag folder to create (must not exist)", string)
+        )
+        topics = declare(
+            "topics",
+            list(TOPICS),
+            _descriptor("contract topics to record (default: all of msg_defs.TOPICS)", strings),
+        )
+        scenario = declare(
+            "scenario", "", _descriptor("scenario file or name, stored in the bag", string)
+        )
+        parameters_file = declare(
+            "parameters_file",
+            "",
+            _descriptor("ROS parameter YAML of the run's nodes, stored in the bag", string),
+        )
+        revision = declare(
+            "git_revision", "", _descriptor("git revision to store (default: detected)", string)
+        )
+        compression = declare(
+            "compression", "zstd", _descriptor("chunk compression: zstd or none", string)
+        )
+        chunk_kib = declare(
+            "chunk_kib",
+            DEFAULT_CHUNK_KIB,
+            _descriptor("close an MCAP chunk at this size [KiB]", ParameterType.PARAMETER_INTEGER),
+        )
+        chunk_interval = declare(
+            "chunk_interval_s",
+            DEFAULT_CHUNK_INTERVAL_S,
+            _descriptor(
+                "close an MCAP chunk at this age [s of wall time]", ParameterType.PARAMETER_DOUBLE
+            ),
+        )
+        receive_times = declare(
+            "receive_times",
+            "",
+            _descriptor(
+                "optional CSV file of (topic, stamp_ns, receive_ns monotonic, recorded) per "
+                "message, for timing analysis",
+                string,
+            ),
+        )
+
+        self._output = Path(output.value)
+        if not output.value:
+            raise RecorderError("parameter 'output' (the bag folder) is required")
+        unknown = [name for name in topics.value if name not in TOPICS]
+        if unknown:
+            raise RecorderError(
+                f"parameter 'topics': {unknown} not in the contract (msg_defs.TOPICS: "
+                f"{', '.join(TOPICS)})"
+            )
+        if compression.value not in ("zstd", "none"):
+            raise RecorderError(
+                f"parameter 'compression': {compression.value!r}, expected zstd or none"
+            )
+        if chunk_kib.value <= 0 or chunk_interval.value <= 0:
+            raise RecorderError("parameters 'chunk_kib' and 'chunk_interval_s' must be positive")
+
+        self._custom: dict[str, str] = {}
+        if scenario.value:
+            self._custom.update(scenario_metadata(scenario.value))
+        self._parameters_file = Path(parameters_file.value) if parameters_file.value else None
+        if self._parameters_file is not None:
+            # Read now to fail early, and again on close: a runner may complete it meanwhile
+            # (it asks the nodes for their parameters once they are up).
+            try:
+                self._custom[PARAMETERS_KEY] = self._parameters_file.read_text()
+            except OSError as error:
+                raise RecorderError(f"parameter 'parameters_file': {error}") from None
+        else:
+            self._custom[PARAMETERS_KEY] = yaml.safe_dump(
+                {NODE_NAME: {"ros__parameters": self._own_parameters()}}, sort_keys=False
+            )
+        self._custom[GIT_REVISION_KEY] = revision.value or git_revision()
+
+        self._bag = BagWriter(
+            self._output,
+            compress=compression.value == "zstd",
+            chunk_kib=chunk_kib.value,
+            chunk_interval_s=chunk_interval.value,
+        )
+        self._bag.open()
+        self._receive_path = Path(receive_times.value) if receive_times.value else None
+        self._receive_rows: list[tuple[str, int, int, int]] = []
+        self.last_message_monotonic = time.monotonic()
+        self._recorded_topics = [TOPICS[name] for name in topics.value]
+        self._raw_subscriptions = {}
+        for topic in self._recorded_topics:
+            absolute = self.resolve_topic_name(topic.name)
+            self._raw_subscriptions[absolute] = self.create_subscription(
+                topic.msg_type,
+                topic.name,
+                lambda data, topic=topic, absolute=absolute: self._on_message(
+                    topic, absolute, data
+                ),
+                _recording_qos(topic.qos),
+                raw=True,
+            )
+        steady = _steady_clock()
+        self._chunk_timer = self.create_timer(0.1, self._bag.close_chunk_if_old, clock=steady)
+        self._status_publisher = self.create_publisher(
+            DIAGNOSTICS.msg_type, DIAGNOSTICS.name, DIAGNOSTICS.qos
+        )
+        self._status_timer = self.create_timer(STATUS_PERIOD_S, self._publish_status, clock=steady)
+        self._matched: list[int] = []
+        self._match_timer = self.create_timer(MATCH_CHECK_S, self._check_matches, clock=steady)
+        self.get_logger().info(
+            f"recording {len(self._recorded_topics)} topics into {self._output} "
+            f"(git {self._custom[GIT_REVISION_KEY]})"
+        )
+
+    def _own_parameters(self) -> dict[str, Any]:
+        return {name: parameter.value for name, parameter in sorted(self._parameters.items())}
+
+    def _on_message(self, topic: Any, absolute: str, data: bytes) -> None:
+        received = time.monotonic_ns()
+        self.last_message_monotonic = received / 1e9
+        stamp = message_stamp_ns(data)
+        if stamp is None:
+            self.get_logger().warning(
+                f"{absolute}: {len(data)}-byte message has no stamp; dropped"
+            )
+            return
+        if not self._bag.has_topic(absolute):
+            self._bag.add_topic(absolute, type_name(topic), self._offered_qos(topic, absolute))
+        recorded = self._bag.write(absolute, stamp, bytes(data))
+        if self._receive_path is not None:
+            self._receive_rows.append((absolute, stamp, received, int(recorded)))
+
+    def _offered_qos(self, topic: Any, absolute: str) -> list[Qos]:
+        offered: list[Qos] = []
+        for info in self.get_publishers_info_by_topic(absolute):
+            qos = rosbags_qos(info.qos_profile)
+            if qos not in offered:
+                offered.append(qos)
+        return offered or [rosbags_qos(topic.qos)]
+
+    def _check_matches(self) -> None:
+        """Report at once when the set of matched publishers changes (the runner waits on it)."""
+        matched = [s.get_publisher_count() for s in self._raw_subscriptions.values()]
+        if matched != self._matched:
+            self._matched = matched
+            self._publish_status()
+
+    def _publish_status(self) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+        total = sum(self._bag.counts.values())
+        values = [
+            KeyValue(key="output", value=str(self._output)),
+            KeyValue(key="messages", value=str(total)),
+            KeyValue(key="repeats_dropped", value=str(sum(self._bag.repeats.values()))),
+        ]
+        values += [
+            KeyValue(key=f"matched {name}", value=str(subscription.get_publisher_count()))
+            for name, subscription in self._raw_subscriptions.items()
+        ]
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.OK,
+            name=NODE_NAME,
+            message=f"recording {len(self._recorded_topics)} topics, {total} messages",
+            hardware_id="",
+            values=values,
+        )
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self._status_publisher.publish(array)
+
+    def close(self) -> None:
+        """Close the bag (summary, metadata.yaml, custom_data) and write the receive times."""
+        recorder = {
+            "namespace": self.get_namespace(),
+            "topics": [self.resolve_topic_name(t.name) for t in self._recorded_topics],
+            "messages": dict(self._bag.counts),
+            "repeats_dropped": dict(self._bag.repeats),
+            "timestamps": "header.stamp (Clock: clock), simulated time in a sim-time graph",
+        }
+        self._custom[RECORDER_KEY] = yaml.safe_dump(recorder, sort_keys=False)
+        if self._parameters_file is not None:
+            with contextlib.suppress(OSError):  # gone since the start: keep what was read then
+                self._custom[PARAMETERS_KEY] = self._parameters_file.read_text()
+        self._bag.close(self._custom)
+        if self._receive_path is not None:
+            lines = ["topic,stamp_ns,receive_ns,recorded"]
+            lines += [f"{t},{s},{r},{k}" for t, s, r, k in self._receive_rows]
+            self._receive_path.write_text("\n".join(lines) + "\n")
+        total = sum(self._bag.counts.values())
+        self.get_logger().info(f"closed {self._output}: {total} messages")
+
+
+def _recording_qos(contract: QoSProfile) -> QoSProfile:
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=max(contract.depth, RECORD_DEPTH),
+        reliability=contract.reliability,
+        durability=contract.durability,
+    )
+
+
+def _steady_clock() -> Any:
+    from rclpy.clock import Clock, ClockType
+
+    return Clock(clock_type=ClockType.STEADY_TIME)
 
 
 def main(args: list[str] | None = None) -> None:
-    """Report that the recorder is not implemented yet and exit with code 2."""
-    del args  # the real node hands them to rclpy.init
-    print("uvms_recorder: not implemented yet (see issue 4: the node graph)", file=sys.stderr)
-    sys.exit(NOT_IMPLEMENTED_EXIT_CODE)
+    """Run the recorder until SIGINT/SIGTERM, then close the bag and exit 0 (1 on an error)."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    stop = threading.Event()
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    node: RecorderNode | None = None
+    code = 0
+    try:
+        node = RecorderNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.1)
+        # Drain: take what is still queued until the topics fall quiet.
+        stopped = time.monotonic()
+        while time.monotonic() - stopped < DRAIN_MAX_S:
+            executor.spin_once(timeout_sec=0.05)
+            if time.monotonic() - max(stopped, node.last_message_monotonic) >= QUIET_S:
+                break
+    except RecorderError as error:
+        print(f"{NODE_NAME}: {error}", file=sys.stderr)
+        code = 1
+    except ExternalShutdownException:
+        pass
+    finally:
+        if node is not None:
+            try:
+                node.close()
+            except (OSError, WriterError) as error:
+                print(f"{NODE_NAME}: cannot close the bag: {error}", file=sys.stderr)
+                code = 1
+            node.destroy_node()
+        rclpy.try_shutdown()
+    sys.exit(code)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,153 @@
+"""What the graph does when something goes wrong: a stalled controller, a dead node, bad input.
+
+* real time, controller paused (SIGSTOP) mid-run: the plant reports STALE on /diagnostics and
+  applies the failsafe (every thruster force zero) until commands come again; the run still
+  ends and its bag reads back;
+* lockstep, planner or recorder killed mid-run: `uvms run` exits non-zero naming the node with
+  its last log lines, and the bag up to that moment reads back (a killed recorder's bag rebuilt
+  from its complete chunks, with the run's metadata);
+* a scenario that does not exist: a one-line error, no traceback, no node started.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+
+import numpy as np
+import pytest
+from rosbags.rosbag2 import Reader
+
+from uvms_analysis.bag import read_messages, read_run
+
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+
+STALE = 3
+
+
+def _started(graph_tools, out, run):
+    """Wait until the runner started every node; (domain id, run folder)."""
+    run_dir = out / "proposed_c1"
+
+    def ready():
+        if run.poll() is not None:
+            pytest.fail(f"`uvms run` ended early: {run.stderr.read() if run.stderr else ''}")
+        return graph_tools.runner_log_value(run_dir, r"(parameters of the plant read)")
+
+    graph_tools.wait_for(ready, 120, "the runner to start the graph")
+    return graph_tools.domain_of(run_dir), run_dir
+
+
+def test_a_stalled_controller_makes_the_plant_apply_the_failsafe_and_report_stale(
+    tmp_path, graph_tools
+):
+    scenario = graph_tools.short_scenario(tmp_path / "scenarios", duration_s=12.0)
+    out = tmp_path / "out"
+    run = graph_tools.start_run(
+        "--scenario", str(scenario), "--case", "proposed_c1", "--out", str(out),
+        "--mode", "realtime",
+    )  # fmt: skip
+    probe = None
+    try:
+        domain, run_dir = _started(graph_tools, out, run)
+        probe = graph_tools.Probe(domain)
+        # In real time the plant's clock runs from its start: wait until the controller is in
+        # charge (the plant reports "running"), then one more second.
+        running_at = graph_tools.wait_for(
+            lambda: next(
+                (t for t, name, level, message in probe.statuses
+                 if name == "uvms_plant" and level == 0 and message == "running"),
+                None,
+            ),
+            60,
+            "the plant to report running",
+        )  # fmt: skip
+        graph_tools.wait_for(lambda: probe.sim_time >= running_at + 1.0, 30, "1 s running")
+        controller = graph_tools.node_pid(run_dir, "controller")
+        os.kill(controller, signal.SIGSTOP)
+        paused_at = probe.sim_time
+        try:
+            graph_tools.wait_for(
+                lambda: any(
+                    name == "uvms_plant" and level == STALE and t >= paused_at
+                    for t, name, level, _ in probe.statuses
+                ),
+                30,
+                "the plant to report STALE",
+            )
+            graph_tools.wait_for(lambda: probe.sim_time >= paused_at + 1.5, 30, "1.5 s stalled")
+        finally:
+            os.kill(controller, signal.SIGCONT)
+        resumed_at = probe.sim_time
+        _, stderr = run.communicate(timeout=120)
+    finally:
+        if probe is not None:
+            probe.close()
+        graph_tools.stop_process(run)
+    assert run.returncode == 0, stderr
+
+    bag = run_dir / "bag"
+    messages = read_messages(bag, ["plant/thrusters", "/diagnostics"])
+    forces = {stamp: np.asarray(msg.effort) for stamp, msg in messages.by_topic["plant/thrusters"]}
+    # well inside the pause: past the command timeout (0.25 s) and before SIGCONT
+    stalled = [u for s, u in forces.items() if paused_at + 0.5 <= s / 1e9 <= resumed_at - 0.1]
+    assert len(stalled) >= 80  # 0.9 s at 100 Hz
+    assert all(np.all(u == 0.0) for u in stalled)
+    running = [u for s, u in forces.items() if running_at + 0.5 <= s / 1e9 <= paused_at - 0.1]
+    assert any(np.any(u != 0.0) for u in running)
+    stale_reports = [
+        status
+        for _, array in messages.by_topic["/diagnostics"]
+        for status in array.status
+        if status.name == "uvms_plant" and int(status.level) == STALE
+    ]
+    assert stale_reports and "failsafe" in stale_reports[-1].message
+    record, _ = read_run(bag)
+    assert record.t.size > 100
+
+
+@pytest.mark.parametrize(
+    ("role", "log_line"),
+    [("planner", "proposed planner"), ("recorder", "recording 14 topics")],
+)
+def test_a_node_that_dies_fails_the_run_naming_it_and_the_bag_stays_readable(
+    tmp_path, graph_tools, role, log_line
+):
+    """A killed recorder leaves no summary: the runner rebuilds the bag from its chunks."""
+    scenario = graph_tools.short_scenario(tmp_path / "scenarios", duration_s=20.0)
+    out = tmp_path / "out"
+    run = graph_tools.start_run(
+        "--scenario", str(scenario), "--case", "proposed_c1", "--out", str(out)
+    )
+    probe = None
+    try:
+        domain, run_dir = _started(graph_tools, out, run)
+        probe = graph_tools.Probe(domain)
+        graph_tools.wait_for(lambda: probe.sim_time >= 2.0, 60, "t >= 2 s")
+        os.kill(graph_tools.node_pid(run_dir, role), signal.SIGKILL)
+        _, stderr = run.communicate(timeout=120)
+    finally:
+        if probe is not None:
+            probe.close()
+        graph_tools.stop_process(run)
+    assert run.returncode == 1
+    assert f"the {role} (uvms_{role}) was killed by SIGKILL" in stderr
+    assert "its last log lines" in stderr and log_line in stderr
+    assert "Traceback" not in stderr
+    bag = run_dir / "bag"
+    with Reader(bag) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert 20 <= counts["/odometry"] < 2001
+    record, extras = read_run(bag)
+    assert record.t.size >= 20
+    assert extras["scenario_name"] == "short_arc" and extras["case"] == "proposed_c1"
+    assert not (run_dir / "metrics.json").exists()
+
+
+def test_an_unknown_scenario_is_a_one_line_error(tmp_path, graph_tools):
+    result = graph_tools.uvms_run(
+        "--scenario", "no_such_scenario", "--case", "pse_c1", "--out", str(tmp_path), timeout=60
+    )
+    assert result.returncode == 1
+    assert "no_such_scenario" in result.stderr and "Traceback" not in result.stderr
+    assert not any(tmp_path.iterdir())

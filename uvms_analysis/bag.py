@@ -1,0 +1,527 @@
+"""A bag recorded by the node graph -> the run's time series (RunRecord) and its metrics.
+
+The bag, not in-memory state, is the source of truth for every metric (ARCHITECTURE.md 5). A bag
+is a rosbag2 folder (metadata.yaml + MCAP) as written by uvms_bringup.recorder; it is read with
+rosbags and its messages decoded with the Jazzy typestore, then converted with msg_defs.convert,
+so the contract's checks (frames, names, finite values) apply to what was recorded.
+
+One sample per control period k, keyed by the exact stamp t_k [ns] that the lockstep protocol
+puts on every message of a step (ARCHITECTURE.md 4):
+
+* state: ``odometry`` + ``joint_states`` -> quat, ζ = [ν; q̇], q (as measured: with sensor
+  noise, the graph's only state on the wire);
+* EE pose: ``plant/ee_pose`` (ground truth) where the bag has it; otherwise (a real vehicle
+  bridge has no ``plant/*`` topics, and the plant publishes no ground truth with the repeated
+  initial state) forward kinematics of the recorded state with uvms_model.kinematics, on the
+  description of the scenario stored in the bag (its tool rotation included, MATH.md 7.2);
+* desired EE pose: ``planner/ee_reference``; τ: ``controller/wrench`` and
+  ``controller/joint_effort``;
+* thruster saturation: a thruster whose force in ``plant/thrusters`` sits at its limit; None when
+  the bag has no ``plant/thrusters``.
+
+A step enters the record when its state, EE reference and both commands are all in the bag; the
+steps left out are counted in the extras (``incomplete_steps``, per topic in ``missing``). Where a
+topic holds two different messages with one stamp, the first recorded is used and the other
+counted (``conflicts``).
+
+The run's metadata (rosbag2 custom_data, see uvms_bringup/recorder.py): ``scenario``,
+``parameters``, ``git_revision``, ``recorder``. :func:`recover_bag` rebuilds a bag whose recorder
+was killed (no summary, no metadata.yaml) from its complete MCAP chunks.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import shutil
+import struct
+import tempfile
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Final
+
+import numpy as np
+import yaml
+from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.rosbag2.errors import ReaderError
+from rosbags.rosbag2.metadata import parse_qos
+from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys.store import Typestore
+
+from msg_defs import convert
+from msg_defs.topics import (
+    DIAGNOSTICS,
+    EE_POSE,
+    EE_REFERENCE,
+    JOINT_EFFORT_COMMAND,
+    JOINT_STATES,
+    ODOMETRY,
+    THRUSTERS,
+    TOPICS,
+    WRENCH_COMMAND,
+)
+from uvms_model.description import UvmsDescription, load_description
+from uvms_model.kinematics import Kinematics
+from uvms_model.scenario import Scenario, ScenarioError, load_scenario
+
+from .metrics import RunRecord, compute_metrics
+
+# custom_data keys written by uvms_bringup.recorder (kept here too: the analysis must not depend
+# on the ROS node module)
+SCENARIO_KEY: Final = "scenario"
+SCENARIO_NAME_KEY: Final = "scenario_name"
+PARAMETERS_KEY: Final = "parameters"
+GIT_REVISION_KEY: Final = "git_revision"
+RECORDER_KEY: Final = "recorder"
+
+# Keys a plant may report its missed (timed-out) lockstep steps under, in its /diagnostics values.
+MISSED_STEP_KEYS: Final = ("missed_steps", "missed steps", "timeouts", "timed_out_steps")
+# Relative tolerance for "a thruster sits at its limit" (the plant clips exactly: u = u_max).
+SATURATION_TOLERANCE: Final = 1e-9
+
+_STEP_TOPICS: Final = (
+    ODOMETRY.name,
+    JOINT_STATES.name,
+    EE_REFERENCE.name,
+    WRENCH_COMMAND.name,
+    JOINT_EFFORT_COMMAND.name,
+)
+
+
+class BagError(RuntimeError):
+    """A bag is missing, unreadable, or lacks what the analysis needs; the text says which."""
+
+
+@dataclass
+class BagMessages:
+    """Decoded messages of a bag by contract topic name, and the bag's custom_data."""
+
+    path: Path
+    custom_data: dict[str, str]
+    by_topic: dict[str, list[tuple[int, Any]]] = field(default_factory=dict)
+    connections: dict[str, Any] = field(default_factory=dict)
+
+    def stamped(self, topic: str) -> tuple[dict[int, Any], int]:
+        """{stamp [ns]: first message} of a topic, and how many later messages conflicted."""
+        first: dict[int, Any] = {}
+        conflicts = 0
+        for stamp, msg in self.by_topic.get(topic, []):
+            if stamp in first:
+                conflicts += 1
+            else:
+                first[stamp] = msg
+        return first, conflicts
+
+
+# --- opening a bag -------------------------------------------------------------------------------
+
+
+def _metadata_file(bag_path: Path) -> Path:
+    if not bag_path.is_dir():
+        raise BagError(f"{bag_path}: not a bag folder (expected a rosbag2 folder with an MCAP)")
+    metadata = bag_path / "metadata.yaml"
+    if not metadata.is_file():
+        raise BagError(
+            f"{bag_path}: no metadata.yaml (was the recorder killed? "
+            "uvms_analysis.bag.recover_bag rebuilds it from the complete chunks)"
+        )
+    return metadata
+
+
+def custom_data(bag_path: str | Path) -> dict[str, str]:
+    """The bag's rosbag2 custom_data (scenario, parameters, git_revision, recorder), maybe {}."""
+    metadata = _metadata_file(Path(bag_path))
+    try:
+        info = yaml.safe_load(metadata.read_text())["rosbag2_bagfile_information"]
+    except (OSError, yaml.YAMLError, KeyError, TypeError) as error:
+        raise BagError(f"{metadata}: not rosbag2 metadata ({error})") from None
+    return dict(info.get("custom_data") or {})
+
+
+def _namespace(custom: Mapping[str, str]) -> str:
+    try:
+        recorder = yaml.safe_load(custom.get(RECORDER_KEY, "")) or {}
+    except yaml.YAMLError:
+        recorder = {}
+    namespace = str(recorder.get("namespace", "/"))
+    return namespace if namespace.endswith("/") else namespace + "/"
+
+
+def read_messages(bag_path: str | Path, topics: Any = None) -> BagMessages:
+    """Decode the contract topics of a bag (default: all of them), keyed by contract name.
+
+    A recorded topic name is the contract name resolved in the recorder's namespace (stored in the
+    bag); topics outside the contract are ignored.
+    """
+    path = Path(bag_path)
+    custom = custom_data(path)
+    namespace = _namespace(custom)
+    wanted = set(TOPICS if topics is None else topics)
+    contract_of = {
+        (name if name.startswith("/") else namespace + name): name
+        for name in TOPICS
+        if name in wanted
+    }
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    result = BagMessages(path=path, custom_data=custom)
+    try:
+        with Reader(path) as reader:
+            connections = [c for c in reader.connections if c.topic in contract_of]
+            for connection in connections:
+                result.connections[contract_of[connection.topic]] = connection
+            for connection, timestamp, raw in reader.messages(connections=connections):
+                name = contract_of[connection.topic]
+                msg = _decode(typestore, raw, connection.msgtype, name)
+                result.by_topic.setdefault(name, []).append((timestamp, msg))
+    except ReaderError as error:
+        raise BagError(f"{path}: cannot read the bag: {error}") from None
+    return result
+
+
+def _decode(typestore: Typestore, raw: bytes, msgtype: str, topic: str) -> Any:
+    try:
+        return typestore.deserialize_cdr(raw, msgtype)
+    except Exception as error:  # rosbags raises SerdeError and friends
+        raise BagError(f"{topic}: cannot decode a {msgtype} message: {error}") from None
+
+
+def scenario_of_bag(custom: Mapping[str, str]) -> Scenario | None:
+    """The scenario stored in a bag's custom_data (``extends`` already resolved), or None."""
+    text = custom.get(SCENARIO_KEY)
+    if not text:
+        return None
+    with tempfile.TemporaryDirectory() as folder:
+        name = custom.get(SCENARIO_NAME_KEY, "scenario")
+        path = Path(folder) / f"{name}.yaml"
+        path.write_text(text)
+        try:
+            return load_scenario(path)
+        except ScenarioError as error:
+            raise BagError(f"the scenario stored in the bag does not load: {error}") from None
+
+
+def parameters_of_bag(custom: Mapping[str, str]) -> dict[str, dict[str, Any]]:
+    """``{node: ros__parameters}`` of the parameter YAML stored in the bag ({} when none)."""
+    try:
+        data = yaml.safe_load(custom.get(PARAMETERS_KEY, "")) or {}
+    except yaml.YAMLError:
+        return {}
+    return {
+        node: dict(block.get("ros__parameters") or {})
+        for node, block in data.items()
+        if isinstance(block, Mapping)
+    }
+
+
+def case_of_parameters(parameters: Mapping[str, Mapping[str, Any]]) -> str | None:
+    """The article case (closed_loop.CASES) the planner and controller parameters name, or None."""
+    from uvms_bringup.closed_loop import CASES
+
+    planner = parameters.get("uvms_planner", {})
+    controller = parameters.get("uvms_controller", {})
+    for name, case in CASES.items():
+        if (
+            planner.get("method") == case.method
+            and planner.get("feedback") == case.feedback
+            and controller.get("controller") == case.controller
+        ):
+            return name
+    return None
+
+
+# --- the run -------------------------------------------------------------------------------------
+
+
+def _diagnostics(messages: BagMessages) -> list[dict[str, Any]]:
+    """Every status of /diagnostics in bag order: stamp_ns, name, level, message, values."""
+    statuses = []
+    for stamp, array in messages.by_topic.get(DIAGNOSTICS.name, []):
+        for status in array.status:
+            statuses.append(
+                {
+                    "stamp_ns": stamp,
+                    "name": status.name,
+                    "level": int(status.level),
+                    "message": status.message,
+                    "values": {kv.key: kv.value for kv in status.values},
+                }
+            )
+    return statuses
+
+
+def _reported_missed_steps(statuses: list[dict[str, Any]]) -> int | None:
+    """The last count of missed steps a plant reported on /diagnostics, None if none did."""
+    reported = None
+    for status in statuses:
+        if "plant" not in status["name"]:
+            continue
+        for key in MISSED_STEP_KEYS:
+            value = status["values"].get(key)
+            if value is not None:
+                with contextlib.suppress(ValueError):
+                    reported = int(float(value))
+    return reported
+
+
+def read_run(
+    bag_path: str | Path, description: UvmsDescription | None = None
+) -> tuple[RunRecord, dict[str, Any]]:
+    """(RunRecord, extras) of a bag recorded by the graph (or a real vehicle with its bridge).
+
+    description: the run's UVMS with its tool rotation (Scenario.description); None takes the one
+    of the scenario stored in the bag, else the default description (then the EE pose recomputed
+    from the state lacks the scenario's tool rotation: extras['warnings'] says so).
+
+    Raises BagError (a missing or unreadable bag, a message against the contract).
+
+    extras: scenario (Scenario or None), scenario_name, case (from the stored parameters),
+    parameters, git_revision, custom_data, dt [s], stamps_ns (K,), topic_counts, missing (per
+    topic: state stamps without it), incomplete_steps, conflicts, ee_pose_source
+    (``plant/ee_pose``, ``kinematics`` or both), ee_pose_from_kinematics (steps), diagnostics
+    (every status), reported_missed_steps, description, warnings.
+    """
+    try:
+        return _read_run(bag_path, description)
+    except convert.MessageError as error:
+        raise BagError(f"{bag_path}: a recorded message breaks the contract: {error}") from None
+
+
+def _read_run(
+    bag_path: str | Path, description: UvmsDescription | None
+) -> tuple[RunRecord, dict[str, Any]]:
+    messages = read_messages(bag_path)
+    custom = messages.custom_data
+    warnings: list[str] = []
+    scenario = scenario_of_bag(custom)
+    if description is None:
+        if scenario is not None:
+            description = scenario.description
+        else:
+            description = load_description()
+            warnings.append("no scenario in the bag: default description, no tool rotation")
+    joint_names = description.arm_joints
+    thruster_names = [thruster.name for thruster in description.thrusters]
+
+    stamped = {}
+    conflicts = {}
+    for topic in (*_STEP_TOPICS, EE_POSE.name, THRUSTERS.name):
+        stamped[topic], conflicts[topic] = messages.stamped(topic)
+    for topic in (ODOMETRY.name, JOINT_STATES.name):
+        if not stamped[topic]:
+            raise BagError(f"{messages.path}: no {topic} messages: the bag holds no run")
+    state_stamps = sorted(set(stamped[ODOMETRY.name]) & set(stamped[JOINT_STATES.name]))
+    missing = {
+        topic: sum(1 for stamp in state_stamps if stamp not in stamped[topic])
+        for topic in (*_STEP_TOPICS, EE_POSE.name, THRUSTERS.name)
+    }
+    steps = [s for s in state_stamps if all(s in stamped[topic] for topic in _STEP_TOPICS)]
+    if not steps:
+        raise BagError(
+            f"{messages.path}: no step has its state, EE reference and commands all recorded "
+            f"(missing per topic: {missing})"
+        )
+
+    states = [
+        convert.state_from_messages(
+            stamped[ODOMETRY.name][s], stamped[JOINT_STATES.name][s], joint_names
+        )
+        for s in steps
+    ]
+    references = [_ee_reference(stamped[EE_REFERENCE.name][s]) for s in steps]
+    tau = np.array(
+        [
+            convert.tau_from_messages(
+                stamped[WRENCH_COMMAND.name][s], stamped[JOINT_EFFORT_COMMAND.name][s], joint_names
+            )
+            for s in steps
+        ]
+    )
+    recorded_poses = stamped[EE_POSE.name]
+    from_kinematics = sum(1 for s in steps if s not in recorded_poses)
+    kinematics = Kinematics(description) if from_kinematics else None
+    poses = []
+    for s, state in zip(steps, states, strict=True):
+        if s in recorded_poses:
+            poses.append(convert.ee_pose_from_msg(recorded_poses[s]))
+        else:
+            assert kinematics is not None
+            poses.append(kinematics.ee_pose(state.q_pin))
+    if stamped[THRUSTERS.name]:
+        saturated = _thruster_saturation(
+            description, thruster_names, stamped[THRUSTERS.name], steps
+        )
+    else:
+        saturated = None
+
+    stamps = np.array(steps, dtype=np.int64)
+    record = RunRecord(
+        t=stamps / 1e9,
+        p_ee=np.array([p for p, _ in poses]),
+        R_ee=np.array([R for _, R in poses]),
+        p_d=np.array([p for p, _ in references]),
+        R_d=np.array([R for _, R in references]),
+        quat=np.array([s.quat for s in states]),
+        zeta=np.array([s.zeta for s in states]),
+        q=np.array([s.q for s in states]),
+        tau=tau,
+        thruster_saturated=saturated,
+    )
+    if scenario is not None:
+        dt = scenario.control_period_s
+    else:
+        dt = float(np.median(np.diff(record.t))) if len(steps) > 1 else 0.0
+    parameters = parameters_of_bag(custom)
+    statuses = _diagnostics(messages)
+    extras: dict[str, Any] = {
+        "scenario": scenario,
+        "scenario_name": scenario.name if scenario is not None else custom.get(SCENARIO_NAME_KEY),
+        "case": case_of_parameters(parameters),
+        "parameters": parameters,
+        "git_revision": custom.get(GIT_REVISION_KEY),
+        "custom_data": custom,
+        "dt": dt,
+        "stamps_ns": stamps,
+        "topic_counts": {topic: len(items) for topic, items in messages.by_topic.items()},
+        "missing": {topic: count for topic, count in missing.items() if count},
+        "incomplete_steps": len(state_stamps) - len(steps),
+        "conflicts": {topic: count for topic, count in conflicts.items() if count},
+        "ee_pose_source": _ee_pose_source(from_kinematics, len(steps)),
+        "ee_pose_from_kinematics": from_kinematics,
+        "diagnostics": statuses,
+        "reported_missed_steps": _reported_missed_steps(statuses),
+        "description": description,
+        "warnings": warnings,
+    }
+    return record, extras
+
+
+def _ee_reference(msg: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(p_d (3,), R_d (3, 3)) of a ``planner/ee_reference`` Odometry (its pose, in map_ned)."""
+    return convert.ee_pose_from_msg(_PoseStamped(msg.header, msg.pose.pose))
+
+
+@dataclass(frozen=True)
+class _PoseStamped:
+    """A PoseStamped view of an Odometry's pose (both are in map_ned)."""
+
+    header: Any
+    pose: Any
+
+
+def _ee_pose_source(from_kinematics: int, steps: int) -> str:
+    if from_kinematics == 0:
+        return EE_POSE.name
+    if from_kinematics == steps:
+        return "kinematics"
+    return f"{EE_POSE.name}, kinematics for {from_kinematics} of {steps} steps"
+
+
+def _thruster_saturation(
+    description: UvmsDescription,
+    names: list[str],
+    by_stamp: Mapping[int, Any],
+    steps: list[int],
+) -> np.ndarray | None:
+    """(K,) bool: any thruster at its limit in step k; None when a step lacks plant/thrusters."""
+    if not all(s in by_stamp for s in steps):
+        return None
+    u = np.array([convert.thrusters_from_msg(by_stamp[s], names) for s in steps])
+    u_min, u_max = description.thruster_limits
+    at_min = u <= u_min + SATURATION_TOLERANCE * np.abs(u_min)
+    at_max = u >= u_max - SATURATION_TOLERANCE * np.abs(u_max)
+    return np.any(at_min | at_max, axis=1)
+
+
+def metrics_from_bag(
+    bag_path: str | Path, description: UvmsDescription | None = None
+) -> dict[str, Any]:
+    """The metrics of ARCHITECTURE.md 6 that a bag determines (no wall-clock figures).
+
+    compute_metrics of :func:`read_run`'s record with the description's joint limits, plus
+    ``case`` (from the stored parameters), ``scenario`` (its name), ``missed_steps`` (what the
+    plant reported on /diagnostics, else the steps of the bag without a complete answer),
+    ``incomplete_steps``, ``ee_pose_source`` and ``git_revision``.
+    """
+    record, extras = read_run(bag_path, description)
+    used = extras["description"]
+    metrics: dict[str, Any] = {
+        "case": extras["case"],
+        "scenario": extras["scenario_name"],
+        **compute_metrics(record, used.q_min, used.q_max, extras["dt"]),
+    }
+    reported = extras["reported_missed_steps"]
+    metrics["missed_steps"] = reported if reported is not None else extras["incomplete_steps"]
+    metrics["incomplete_steps"] = extras["incomplete_steps"]
+    metrics["ee_pose_source"] = extras["ee_pose_source"]
+    metrics["git_revision"] = extras["git_revision"]
+    return metrics
+
+
+# --- a killed recorder's bag ---------------------------------------------------------------------
+
+
+def recover_bag(bag_path: str | Path, custom: Mapping[str, str] | None = None) -> tuple[Path, int]:
+    """Make a bag whose recorder died readable again: (bag path, messages kept).
+
+    The MCAP of a killed recorder has its complete chunks but no summary and no metadata.yaml.
+    Its schemas, channels (with their offered QoS) and the messages of every complete chunk are
+    written into a fresh bag that replaces it (the original file is kept as ``<name>.mcap.
+    damaged``); ``custom`` becomes its custom_data (the recorder writes its own only on close).
+    A bag that has its metadata.yaml is left alone (messages kept: -1).
+    """
+    from mcap.exceptions import McapError
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+
+    path = Path(bag_path)
+    if (path / "metadata.yaml").is_file():
+        return path, -1
+    files = sorted(path.glob("*.mcap"))
+    if len(files) != 1:
+        raise BagError(f"{path}: expected one .mcap file to recover, found {len(files)}")
+    damaged = files[0]
+    schemas: dict[int, Any] = {}
+    channels: dict[int, Any] = {}
+    kept: list[tuple[int, int, bytes]] = []
+    with damaged.open("rb") as stream:
+        reader = StreamReader(stream, skip_magic=False, validate_crcs=True)
+        try:
+            for record in reader.records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    channels[record.id] = record
+                elif isinstance(record, Message):
+                    kept.append((record.channel_id, record.log_time, record.data))
+        except (McapError, EOFError, struct.error, ValueError):
+            pass  # the truncated tail: everything before it is complete
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    staging = path.with_name(path.name + ".recovering")
+    shutil.rmtree(staging, ignore_errors=True)
+    writer = Writer(staging, version=9, storage_plugin=StoragePlugin.MCAP)
+    writer.open()
+    connections = {}
+    for channel_id, channel in sorted(channels.items()):
+        schema = schemas.get(channel.schema_id)
+        msgdef = schema.data.decode() if schema is not None else None
+        connections[channel_id] = writer.add_connection(
+            channel.topic,
+            schema.name if schema is not None else "",
+            typestore=typestore,
+            msgdef=msgdef,
+            rihs01=typestore.hash_rihs01(schema.name) if schema is not None else None,
+            offered_qos_profiles=parse_qos(channel.metadata.get("offered_qos_profiles", "")),
+        )
+    for channel_id, stamp, data in sorted(kept, key=lambda item: item[1]):
+        writer.write(connections[channel_id], stamp, data)
+    for key, value in (custom or {}).items():
+        writer.set_custom_data(key, value)
+    writer.close()
+    damaged.rename(path / (damaged.name + ".damaged"))
+    recovered = next(staging.glob("*.mcap"))
+    recovered.rename(path / damaged.name)
+    (staging / "metadata.yaml").rename(path / "metadata.yaml")
+    metadata = path / "metadata.yaml"
+    metadata.write_text(metadata.read_text().replace(recovered.name, damaged.name))
+    shutil.rmtree(staging, ignore_errors=True)
+    return path, len(kept)
