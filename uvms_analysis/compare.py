@@ -25,7 +25,7 @@ COLUMNS = (
     ("vehicle_pitch_at_30s_deg", "θ(30 s) [deg]", 1),
     ("joint_limit_violation_s", "JL violation [s]", 2),
     ("energy_J", "energy [J]", 1),
-    ("control_total_variation", "Σ|Δτ|", 0),
+    ("control_total_variation", "TV(τ) [N, N m]", 0),
 )
 
 

@@ -182,6 +182,7 @@ def plot_comparison(records: Mapping[str, RunRecord], out_dir: Path) -> list[Pat
         axes[2].plot(t, np.cumsum(power) * dt, label=case)
     axes[0].set_ylabel("‖p_d − p‖ [mm]")
     axes[0].set_yscale("log")
+    axes[0].set_ylim(bottom=1e-3)
     axes[1].set_ylabel("vehicle pitch θ [deg]")
     axes[2].set_ylabel("energy [J]")
     axes[0].legend(fontsize=8)

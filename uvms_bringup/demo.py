@@ -1,9 +1,11 @@
-"""The main job: the article's scenario for its four cases, with metrics, figures, comparison.
+"""The main job: the article's scenario for its four cases: bags, metrics, figures, comparison.
 
-``python -m uvms_bringup.demo --out out/demo`` (what ``make demo`` runs). Each case runs the
-library closed loop (planner -> controller -> plant in one process, the lockstep order of the node
-graph) and leaves out/demo/<case>/metrics.json and its figures; out/demo/comparison.md and .json
-put the cases side by side with the article's numbers.
+``python -m uvms_bringup.demo --out out/demo`` (what ``make demo`` runs). By default each case
+runs through the node graph (``uvms run``: plant, planner, controller and recorder as processes,
+in lockstep) and leaves out/demo/<case>/ with its MCAP bag, the nodes' logs, metrics.json computed
+from the bag and the figures drawn from the bag; out/demo/comparison.md and .json put the cases
+side by side with the article's numbers. ``--via library`` runs the same cores in one process
+instead (no ROS, no bags; the same numbers).
 """
 
 from __future__ import annotations
@@ -12,10 +14,14 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
+from uvms_analysis.bag import BagError, figure_series, read_run
 from uvms_analysis.compare import comparison
 from uvms_analysis.figures import plot_comparison, plot_run
+from uvms_analysis.metrics import RunRecord
 from uvms_bringup.closed_loop import CASES, ClosedLoopResult, run_case
+from uvms_bringup.runner import run_cases
 from uvms_model.scenario import ScenarioError, load_scenario, scenario_path
 
 
@@ -25,16 +31,61 @@ def _gains(result: ClosedLoopResult) -> dict:
     return {n: values[:, names.index(n)] for n in ("alpha_jl", "alpha_va", "beta") if n in names}
 
 
+def _library_case(scenario: Any, case: str, out: Path) -> tuple[dict, RunRecord]:
+    def progress(t: float, duration: float) -> None:
+        if round(t) % 10 == 0:
+            print(f"[{case}] t = {t:5.1f} / {duration:.0f} s", file=sys.stderr)
+
+    result = run_case(scenario, case, progress=progress)
+    metrics = {k: v for k, v in result.metrics.items() if k != "internals_names"}
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    plot_run(
+        result.record,
+        out,
+        case,
+        vehicle_p=result.series["p"],
+        zeta_r=result.series["zeta_r"],
+        gains=_gains(result),
+        sliding=result.series["sliding"],
+    )
+    return metrics, result.record
+
+
+def _graph_case(case: str, out: Path) -> tuple[dict, RunRecord]:
+    bag = out / "bag"
+    record, extras = read_run(bag)
+    extra = figure_series(bag, extras["stamps_ns"])
+    plot_run(
+        record,
+        out,
+        case,
+        vehicle_p=extra["vehicle_p"],
+        zeta_r=extra.get("zeta_r"),
+        gains=extra.get("gains"),
+        sliding=extra.get("sliding"),
+    )
+    return json.loads((out / "metrics.json").read_text()), record
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m uvms_bringup.demo",
-        description="Run the article's scenario for its four cases; write metrics and figures.",
+        description="Run the article's scenario for its four cases; write bags, metrics and "
+        "figures, and compare the cases with the article's numbers.",
     )
     parser.add_argument("--scenario", default="paper_arc", help="scenario name or YAML file")
     parser.add_argument(
         "--case", default="all", choices=["all", *CASES], help="one case or all four"
     )
     parser.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
+    parser.add_argument(
+        "--via",
+        choices=["graph", "library"],
+        default="graph",
+        help="graph: the ROS node graph with MCAP bags (default); library: one process, no ROS",
+    )
+    parser.add_argument("--jobs", type=int, default=2, help="graph cases run at a time")
     args = parser.parse_args(argv)
     try:
         scenario = load_scenario(scenario_path(args.scenario))
@@ -42,39 +93,27 @@ def main(argv: list[str] | None = None) -> int:
         print(f"demo: {exc}", file=sys.stderr)
         return 2
     cases = list(CASES) if args.case == "all" else [args.case]
+    if args.via == "graph":
+        code = run_cases(args.scenario, cases, args.out, jobs=args.jobs)
+        if code != 0:
+            print(f"demo: the graph run failed (exit {code}); see above", file=sys.stderr)
+            return code
     metrics, records = {}, {}
     for case in cases:
-        print(f"[{case}] {scenario.name}: {scenario.duration_s:.0f} s simulated", file=sys.stderr)
-
-        def progress(t: float, duration: float, case: str = case) -> None:
-            if sys.stderr.isatty():
-                print(f"\r[{case}] t = {t:5.1f} / {duration:.0f} s", end="", file=sys.stderr)
-            elif round(t) % 10 == 0:
-                print(f"[{case}] t = {t:5.1f} / {duration:.0f} s", file=sys.stderr)
-
-        result = run_case(scenario, case, progress=progress)
-        if sys.stderr.isatty():
-            print(file=sys.stderr)
         out = args.out / case
-        out.mkdir(parents=True, exist_ok=True)
-        m = {k: v for k, v in result.metrics.items() if k != "internals_names"}
-        (out / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
-        record = result.record
-        plot_run(
-            record,
-            out,
-            case,
-            vehicle_p=result.series["p"],
-            zeta_r=result.series["zeta_r"],
-            gains=_gains(result),
-            sliding=result.series["sliding"],
-        )
-        metrics[case], records[case] = m, record
+        try:
+            if args.via == "graph":
+                metrics[case], records[case] = _graph_case(case, out)
+            else:
+                metrics[case], records[case] = _library_case(scenario, case, out)
+        except BagError as exc:
+            print(f"demo: {case}: {exc}", file=sys.stderr)
+            return 1
+        m = metrics[case]
         print(
             f"[{case}] EE RMS {m['ee_position_error_rms_m'] * 1000:.1f} mm, final "
             f"{m['ee_position_error_final_m'] * 1000:.1f} mm, max |pitch| "
-            f"{m['vehicle_pitch_max_abs_deg']:.1f} deg, energy {m['energy_J']:.1f} J, "
-            f"{m['wall_time_s']:.1f} s wall -> {out}",
+            f"{m['vehicle_pitch_max_abs_deg']:.1f} deg, energy {m['energy_J']:.1f} J -> {out}",
             file=sys.stderr,
         )
     table, data = comparison(metrics)
@@ -83,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
     (args.out / "comparison.json").write_text(json.dumps(data, indent=2) + "\n")
     plot_comparison(records, args.out)
     print(table)
-    print(f"figures and metrics in {args.out}/", file=sys.stderr)
+    print(f"bags, metrics and figures in {args.out}/", file=sys.stderr)
     return 0
 
 

@@ -9,13 +9,15 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 import yaml
 from mcap.reader import make_reader
 from rosbags.interfaces import QosDurability, QosReliability
 from rosbags.rosbag2 import Reader
 
-from uvms_analysis.bag import read_run
+from uvms_analysis.bag import figure_series, read_run
+from uvms_analysis.figures import plot_run
 from uvms_bringup.closed_loop import run_case
 from uvms_model.scenario import load_scenario, scenario_path
 
@@ -143,3 +145,15 @@ def test_the_run_folder_holds_the_logs_and_the_parameters(run):
     assert "uvms_plant" in yaml.safe_load((out / "parameters.yaml").read_text())
     assert "t =  30.0 / 30.0 s" in run["stderr"]
     assert "Traceback" not in run["stderr"]
+
+
+def test_figure_series_and_figures_come_from_the_bag(run, tmp_path):
+    bag = run["out"] / "bag"
+    record, extras = read_run(bag)
+    series = figure_series(bag, extras["stamps_ns"])
+    assert series["vehicle_p"].shape == (STEPS, 3) and np.all(np.isfinite(series["vehicle_p"]))
+    assert series["zeta_r"].shape == (STEPS, 9) and np.all(np.isfinite(series["zeta_r"]))
+    assert set(series["gains"]) == {"alpha_jl", "alpha_va", "beta"}
+    assert series["sliding"].shape == (STEPS, 6)
+    files = plot_run(record, tmp_path, CASE, **series)
+    assert len(files) == 10
