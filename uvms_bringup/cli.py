@@ -1,10 +1,10 @@
 """The `uvms` command line: run the graph, analyse or replay a bag, run the benchmarks.
 
 ``uvms run`` starts the node graph for a scenario and a case (uvms_bringup.runner) and leaves the
-bag, the logs and metrics.json; ``uvms analyse`` and ``uvms replay`` are placeholders until issue
-5; ``uvms bench`` runs every ``bench/bench_*.py`` script of a source checkout with the current
-interpreter. Started as ``uvms ...`` (pip), ``ros2 run uvms uvms ...`` (colcon) or
-``python -m uvms_bringup.cli ...``.
+bag, the logs and metrics.json; ``uvms analyse`` computes metrics and figures from bags
+(uvms_analysis.analyse); ``uvms replay`` is a placeholder until issue 5; ``uvms bench`` runs
+every ``bench/bench_*.py`` script of a source checkout with the current interpreter. Started as
+``uvms ...`` (pip), ``ros2 run uvms uvms ...`` (colcon) or ``python -m uvms_bringup.cli ...``.
 """
 
 import argparse
@@ -22,7 +22,6 @@ CASES = ("pse_c1", "wpse_c1", "proposed_c1", "proposed_c2", "all")
 
 # Sub-commands still waiting for their issue: name -> where the work is tracked.
 PENDING = {
-    "analyse": "issue 5: bag analysis and replay",
     "replay": "issue 5: bag analysis and replay",
 }
 
@@ -99,12 +98,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="compute metrics.json and figures from a recorded MCAP bag",
         description=(
             "Read a bag recorded by the graph and write metrics.json (EE error, vehicle attitude, "
-            "joint-limit margins, energy, chattering, saturation, timing) and figures. "
-            f"(Not implemented yet: {PENDING['analyse']}.)"
+            "joint-limit margins, energy, chattering, saturation) and figures per bag; several "
+            "bags also give a comparison table with the article's numbers."
         ),
     )
-    analyse.add_argument("bag", nargs="?", type=Path, help="bag folder written by `uvms run`")
-    analyse.add_argument("--out", type=Path, help="output folder (default: next to the bag)")
+    analyse.add_argument("bags", nargs="+", type=Path, help="bag folders (`uvms run` writes them)")
+    analyse.add_argument(
+        "--out", type=Path, help="output folder, one sub-folder per run (default: beside each bag)"
+    )
 
     replay = commands.add_parser(
         "replay",
@@ -207,6 +208,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return run_bench(args.names)
     if args.command == "run":
         return run_graph(args)
+    if args.command == "analyse":
+        from uvms_analysis.analyse import analyse
+
+        return analyse(args.bags, args.out)
     print(f"uvms {args.command}: not implemented yet ({PENDING[args.command]})", file=sys.stderr)
     return NOT_IMPLEMENTED_EXIT_CODE
 

@@ -16,6 +16,7 @@ from mcap.reader import make_reader
 from rosbags.interfaces import QosDurability, QosReliability
 from rosbags.rosbag2 import Reader
 
+from uvms_analysis.analyse import analyse
 from uvms_analysis.bag import figure_series, read_run
 from uvms_analysis.figures import plot_run
 from uvms_bringup.closed_loop import run_case
@@ -157,3 +158,17 @@ def test_figure_series_and_figures_come_from_the_bag(run, tmp_path):
     assert series["sliding"].shape == (STEPS, 6)
     files = plot_run(record, tmp_path, CASE, **series)
     assert len(files) == 10
+
+
+def test_uvms_analyse_rewrites_the_metrics_and_figures_from_the_bag(run, tmp_path):
+    assert analyse([run["out"] / "bag"], tmp_path) == 0
+    ours = json.loads((tmp_path / CASE / "metrics.json").read_text())
+    runner = json.loads((run["out"] / "metrics.json").read_text())
+    for key in SIMULATED:
+        assert ours[key] == runner[key], key
+    assert (tmp_path / CASE / "ee_path_3d.png").is_file()
+
+
+def test_uvms_analyse_refuses_a_folder_that_is_no_bag(tmp_path, capsys):
+    assert analyse([tmp_path / "nothing"], tmp_path) == 1
+    assert "not a bag folder" in capsys.readouterr().err

@@ -47,7 +47,7 @@ def test_each_subcommand_has_its_own_help(subcommand: str) -> None:
     assert exit_info.value.code == 0
 
 
-@pytest.mark.parametrize("subcommand", ["analyse", "replay"])
+@pytest.mark.parametrize("subcommand", ["replay"])
 def test_pending_subcommand_says_not_implemented_and_exits_2(
     subcommand: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
