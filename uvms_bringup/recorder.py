@@ -33,8 +33,11 @@ metadata.yaml: uvms_analysis.bag.recover_bag rebuilds them from the complete chu
 
 SIGINT and SIGTERM stop the recording: the recorder keeps taking messages until none has arrived
 for a short quiet period (the queues drain), closes the bag and exits 0. The node reports on
-/diagnostics (about 1 Hz, and at once when its matched publishers change): messages so far and,
-per topic, the publishers it is matched with (``matched <topic>``), which the runner uses to
+/diagnostics (about 1 Hz, and at once when a topic gets its first message or its matched
+publishers change): messages so far and, per topic, the publishers it is matched with
+(``matched <topic>``) and the messages received, repeats included (``received <topic>``); a
+matched subscription alone does not prove that the publisher sends to it (DDS matches the two
+ends separately), a received message does. The runner uses both to
 start the graph in a safe order.
 """
 
@@ -405,6 +408,8 @@ class RecorderNode(Node):
         )
         self._status_timer = self.create_timer(STATUS_PERIOD_S, self._publish_status, clock=steady)
         self._matched: list[int] = []
+        self._received = dict.fromkeys(self._raw_subscriptions, 0)
+        self._received_changed = False
         self._match_timer = self.create_timer(MATCH_CHECK_S, self._check_matches, clock=steady)
         self.get_logger().info(
             f"recording {len(self._recorded_topics)} topics into {self._output} "
@@ -417,6 +422,9 @@ class RecorderNode(Node):
     def _on_message(self, topic: Any, absolute: str, data: bytes) -> None:
         received = time.monotonic_ns()
         self.last_message_monotonic = received / 1e9
+        self._received[absolute] += 1
+        if self._received[absolute] == 1:
+            self._received_changed = True
         stamp = message_stamp_ns(data)
         if stamp is None:
             self.get_logger().warning(
@@ -438,10 +446,12 @@ class RecorderNode(Node):
         return offered or [rosbags_qos(topic.qos)]
 
     def _check_matches(self) -> None:
-        """Report at once when the set of matched publishers changes (the runner waits on it)."""
+        """Report at once when the matched publishers change or a topic gets its first message
+        (the runner waits on both)."""
         matched = [s.get_publisher_count() for s in self._raw_subscriptions.values()]
-        if matched != self._matched:
+        if matched != self._matched or self._received_changed:
             self._matched = matched
+            self._received_changed = False
             self._publish_status()
 
     def _publish_status(self) -> None:
@@ -456,6 +466,10 @@ class RecorderNode(Node):
         values += [
             KeyValue(key=f"matched {name}", value=str(subscription.get_publisher_count()))
             for name, subscription in self._raw_subscriptions.items()
+        ]
+        values += [
+            KeyValue(key=f"received {name}", value=str(count))
+            for name, count in self._received.items()
         ]
         status = DiagnosticStatus(
             level=DiagnosticStatus.OK,

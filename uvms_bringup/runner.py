@@ -26,10 +26,15 @@ Start-up order, so that the bag misses nothing of step 0 although every publishe
 first; once the recorder's subscriptions are matched with every planner and controller publisher
 (the recorder reports its matches on /diagnostics) and the two nodes answered the parameter
 query, the controller is paused (SIGSTOP, lockstep only), the plant starts, and once the
-recorder is matched with every plant publisher the controller continues (SIGCONT). In lockstep
-the plant cannot take a step without the controller, so nothing is published before the
-recorder hears it. In real time the plant's clock runs from its start, so the first seconds
-(until planner and controller hear the plant) are on the plant's failsafe and partly unrecorded.
+recorder has received step 0 from the plant (re-published until the first command) and the
+planner's answer to it, the controller continues (SIGCONT). A message received proves the path
+from its publisher; a matched subscription does not (DDS matches the two ends separately, and
+under load one end can lag seconds behind). In lockstep the plant cannot take a step without the
+controller, so nothing is published before the recorder hears it (the controller's publishers,
+up for seconds by then, and ``plant/thrusters`` are the only paths not proven by a message; a
+lockstep bag missing part of a step is reported as a warning). In real time the plant's clock
+runs from its start, so the first seconds (until planner and controller hear the plant) are on
+the plant's failsafe and partly unrecorded.
 
 End: the plant exits 0 after reporting "finished" (exit_on_finish); then planner and controller
 get SIGINT, then the recorder (which drains its queues and closes the bag); a process still alive
@@ -95,6 +100,10 @@ PUBLISHES: Final = {
         "plant/thrusters",
     ),
 }
+# What reaches the recorder before the first step (lockstep, controller paused): the plant
+# re-publishes step 0 and the planner answers it. A message received proves that its publisher
+# sends to the recorder; a matched subscription alone does not (DDS matches each end on its own).
+BEFORE_FIRST_STEP: Final = (*PUBLISHES["plant"][:5], *PUBLISHES["planner"])
 MODES: Final = ("lockstep", "realtime")
 
 STARTUP_TIMEOUT_S: Final = 60.0  # each start-up stage [s of wall time]
@@ -327,15 +336,16 @@ class GraphMonitor:
         with self._lock:
             return self.statuses.get(name)
 
-    def recorder_matched(self, topics: Sequence[str]) -> bool:
-        """Whether the recorder reports at least one matched publisher on each of ``topics``."""
+    def recorder_reports(self, what: str, topics: Sequence[str]) -> bool:
+        """Whether the recorder reports ``what`` (``matched``: a matched publisher, ``received``:
+        a message) for each of ``topics``."""
         status = self.status(NODE_NAMES["recorder"])
         if status is None:
             return False
         values = status[3]
         for topic in topics:
             absolute = topic if topic.startswith("/") else f"/{topic}"
-            count = values.get(f"matched {absolute}")
+            count = values.get(f"{what} {absolute}")
             if count is None or int(count) < 1:
                 return False
         return True
@@ -632,6 +642,12 @@ class _Run:
         except Exception as error:  # BagError, MessageError: the bag lacks what a run needs
             outcome.error = f"{spec.case}: cannot compute the metrics from {bag}: {error}"
             return outcome
+        incomplete = outcome.metrics.get("incomplete_steps")
+        if spec.mode == "lockstep" and incomplete:
+            outcome.warnings.append(
+                f"{spec.case}: {incomplete} steps lack a recorded message and are left out of "
+                "the metrics (see uvms_analysis.bag.read_run's 'missing')"
+            )
         (spec.run_dir / "metrics.json").write_text(_json(outcome.metrics))
         return outcome
 
@@ -650,7 +666,9 @@ class _Run:
             self.start(role)
         self.note(f"ROS domain {self.domain_id}, scenario {spec.scenario_path}, mode {spec.mode}")
         self.wait_until(
-            lambda: monitor.recorder_matched(PUBLISHES["planner"] + PUBLISHES["controller"]),
+            lambda: monitor.recorder_reports(
+                "matched", PUBLISHES["planner"] + PUBLISHES["controller"]
+            ),
             "waiting for the recorder to hear the planner and the controller",
             STARTUP_TIMEOUT_S,
         )
@@ -664,11 +682,14 @@ class _Run:
             self.processes["controller"].send(signal.SIGSTOP)
         self.start("plant")
         self.wait_until(
-            lambda: monitor.recorder_matched(PUBLISHES["plant"]),
-            "waiting for the recorder to hear the plant",
+            lambda: (
+                monitor.recorder_reports("matched", PUBLISHES["plant"])
+                and monitor.recorder_reports("received", BEFORE_FIRST_STEP)
+            ),
+            "waiting for the recorder to hear the plant and the planner",
             STARTUP_TIMEOUT_S,
         )
-        self.note("the recorder hears the plant")
+        self.note("the recorder hears the plant and the planner")
         if pause:
             self.processes["controller"].send(signal.SIGCONT)
             self.note("controller continued (SIGCONT)")
