@@ -7,11 +7,10 @@ anything else is refused with a message naming the key and the rule.
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Mapping
 from typing import Any
 
-import numpy as np
+from uvms_model.config_reader import ConfigReader
 
 
 class GainError(ValueError):
@@ -27,39 +26,12 @@ def read_gains(
     configuration path used in error messages (``c1``).
     """
     names = [f.name for f in dataclasses.fields(cls)]
-    unknown = sorted(set(config) - set(names))
-    if unknown:
-        raise GainError(f"{where}.{unknown[0]}: unknown gain (known: {', '.join(names)})")
-    values: dict[str, Any] = {}
-    for name in names:
-        if name not in config:
-            raise GainError(f"{where}.{name}: missing")
-        key = f"{where}.{name}"
-        raw = config[name]
-        values[name] = _vector(raw, sizes[name], key) if name in sizes else _scalar(raw, key)
-    return values
-
-
-def _scalar(raw: Any, key: str) -> float:
-    if (
-        isinstance(raw, bool)
-        or not isinstance(raw, int | float)
-        or not math.isfinite(raw)
-        or raw < 0
-    ):
-        raise GainError(f"{key}: expected a finite number >= 0, got {raw!r}")
-    return float(raw)
-
-
-def _vector(raw: Any, size: int, key: str) -> np.ndarray:
-    if isinstance(raw, int | float) and not isinstance(raw, bool):
-        raw = [raw] * size
-    try:
-        arr = np.asarray(raw, dtype=float)
-    except (TypeError, ValueError):
-        raise GainError(f"{key}: expected {size} numbers, got {raw!r}") from None
-    if arr.shape != (size,):
-        raise GainError(f"{key}: expected one number or {size} numbers, got {raw!r}")
-    if not np.all(np.isfinite(arr)) or np.any(arr < 0):
-        raise GainError(f"{key}: expected finite numbers >= 0, got {raw!r}")
-    return arr
+    reader = ConfigReader(config, GainError, where=where, allowed=names)
+    return {
+        name: (
+            reader.vector(name, sizes[name], at_least=0.0, broadcast=True)
+            if name in sizes
+            else reader.number(name, at_least=0.0)
+        )
+        for name in names
+    }

@@ -27,8 +27,8 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-import yaml
 
+from .config_reader import ConfigReader, read_yaml
 from .errors import DescriptionError
 from .paths import default_description_path
 from .thrusters import allocation_matrix
@@ -287,104 +287,31 @@ def _link_of_joint(model: pin.Model, joint: int) -> str:
     raise DescriptionError(f"joint {model.names[joint]} moves no link")
 
 
-class _Reader:
-    """Typed access to a YAML mapping that names the file and the key in every error."""
-
-    def __init__(self, source: Path, data: Mapping[str, Any], where: str, allowed: set[str]):
-        self.source, self.data, self.where = source, data, where
-        if not isinstance(data, Mapping):
-            self.fail("", f"expected a mapping, got {type(data).__name__}")
-        unknown = sorted(set(data) - allowed)
-        if unknown:
-            self.fail(unknown[0], f"unknown key (allowed: {', '.join(sorted(allowed))})")
-
-    def fail(self, key: str, rule: str) -> None:
-        path = f"{self.where}.{key}" if self.where and key else (self.where or key)
-        raise DescriptionError(f"{self.source}: key '{path}': {rule}")
-
-    def has(self, key: str) -> bool:
-        return key in self.data
-
-    def raw(self, key: str) -> Any:
-        if key not in self.data:
-            self.fail(key, "missing")
-        return self.data[key]
-
-    def text(self, key: str) -> str:
-        value = self.raw(key)
-        if not isinstance(value, str) or not value:
-            self.fail(key, f"expected a non-empty string, got {value!r}")
-        return value
-
-    def number(self, key: str, *, positive: bool = False, default: float | None = None) -> float:
-        if default is not None and key not in self.data:
-            return default
-        value = self.raw(key)
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            self.fail(key, f"expected a number, got {value!r}")
-        value = float(value)
-        if not math.isfinite(value):
-            self.fail(key, f"expected a finite number, got {value}")
-        if value < 0 or (positive and value == 0):
-            self.fail(
-                key, f"expected a {'positive' if positive else 'non-negative'} number, got {value}"
-            )
-        return value
-
-    def vector(self, key: str, n: int, *, nonnegative: bool = False) -> np.ndarray:
-        value = self.raw(key)
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            self.fail(key, f"expected {n} numbers, got {value!r}")
-        if arr.shape != (n,):
-            self.fail(key, f"expected {n} numbers, got {value!r}")
-        if not np.all(np.isfinite(arr)):
-            self.fail(key, f"expected finite numbers, got {value!r}")
-        if nonnegative and np.any(arr < 0):
-            self.fail(key, f"expected non-negative magnitudes, got {value!r}")
-        return arr
-
-
 def load_description(path: str | Path | None = None) -> UvmsDescription:
     """Load and validate a description YAML and its URDF (default: BlueROV2 Heavy + RRR arm).
 
     Raises DescriptionError naming the file, the key and the rule for any bad value.
     """
     source = Path(path) if path is not None else default_description_path()
-    try:
-        data = yaml.safe_load(source.read_text())
-    except OSError as exc:
-        raise DescriptionError(f"{source}: cannot read: {exc.strerror}") from exc
-    except yaml.YAMLError as exc:
-        raise DescriptionError(f"{source}: not valid YAML: {exc}") from exc
-    top = _Reader(source, data, "", _TOP_KEYS)
+    top = ConfigReader(
+        read_yaml(source, DescriptionError), DescriptionError, source, allowed=_TOP_KEYS
+    )
     urdf_path = (source.parent / top.text("urdf")).resolve()
-    rho = top.number("water_density_kg_m3", positive=True)
-    g = top.number("gravity_m_s2", positive=True)
+    rho = top.number("water_density_kg_m3", above=0.0)
+    g = top.number("gravity_m_s2", above=0.0)
     vehicle_link, ee_frame = top.text("vehicle_link"), top.text("ee_frame")
-    arm_joints = top.raw("arm_joints")
+    arm_joints = top.get("arm_joints")
     if not isinstance(arm_joints, list) or not all(isinstance(j, str) for j in arm_joints):
         top.fail("arm_joints", f"expected a list of joint names, got {arm_joints!r}")
 
-    model = _load_urdf(source, urdf_path)
+    model = _load_urdf(top, urdf_path)
     _check_names(top, model, vehicle_link, ee_frame, arm_joints)
     rigid = _rigid_bodies(urdf_path, model)
-    bodies_raw = top.raw("bodies")
-    if not isinstance(bodies_raw, list) or not bodies_raw:
-        top.fail("bodies", "expected a non-empty list of hydrodynamic bodies")
     masses = {b.link: b.mass for b in rigid}
     hydro = tuple(
-        _hydro_body(_Reader(source, b, f"bodies[{i}]", _BODY_KEYS), rho, model, masses)
-        for i, b in enumerate(bodies_raw)
+        _hydro_body(r, rho, model, masses) for r in top.items("bodies", allowed=_BODY_KEYS)
     )
-    thrusters_raw = top.raw("thrusters")
-    if not isinstance(thrusters_raw, list) or not thrusters_raw:
-        top.fail("thrusters", "expected a non-empty list of thrusters")
-    thrusters = tuple(
-        _thruster(_Reader(source, t, f"thrusters[{i}]", _THRUSTER_KEYS))
-        for i, t in enumerate(thrusters_raw)
-    )
+    thrusters = tuple(_thruster(r) for r in top.items("thrusters", allowed=_THRUSTER_KEYS))
     idx_q = [model.joints[model.getJointId(j)].idx_q for j in arm_joints]
     idx_v = [model.joints[model.getJointId(j)].idx_v for j in arm_joints]
     q_min, q_max = model.lowerPositionLimit[idx_q].copy(), model.upperPositionLimit[idx_q].copy()
@@ -409,9 +336,9 @@ def load_description(path: str | Path | None = None) -> UvmsDescription:
     )
 
 
-def _load_urdf(source: Path, urdf_path: Path) -> pin.Model:
+def _load_urdf(top: ConfigReader, urdf_path: Path) -> pin.Model:
     if not urdf_path.is_file():
-        raise DescriptionError(f"{source}: key 'urdf': no file {urdf_path}")
+        top.fail("urdf", f"no file {urdf_path}")
     try:
         return pin.buildModelFromUrdf(str(urdf_path), pin.JointModelFreeFlyer())
     except (RuntimeError, ValueError) as exc:
@@ -419,7 +346,11 @@ def _load_urdf(source: Path, urdf_path: Path) -> pin.Model:
 
 
 def _check_names(
-    top: _Reader, model: pin.Model, vehicle_link: str, ee_frame: str, arm_joints: Sequence[str]
+    top: ConfigReader,
+    model: pin.Model,
+    vehicle_link: str,
+    ee_frame: str,
+    arm_joints: Sequence[str],
 ) -> None:
     frames = {f.name for f in model.frames}
     if vehicle_link not in frames:
@@ -463,7 +394,7 @@ def _frame_with_x_along(axis: np.ndarray) -> np.ndarray:
 
 
 def _hydro_body(
-    r: _Reader, rho: float, model: pin.Model, masses: Mapping[str, float]
+    r: ConfigReader, rho: float, model: pin.Model, masses: Mapping[str, float]
 ) -> HydroBody:
     name, link = r.text("name"), r.text("link")
     if link not in masses:
@@ -473,21 +404,21 @@ def _hydro_body(
     for key in ("drag_coefficient", "axial_drag_coefficient"):
         if r.has(key):
             r.fail(key, "only valid together with 'cylinder'")
-    added = r.vector("added_mass", 6, nonnegative=True)
+    added = r.vector("added_mass", 6, at_least=0.0)
     return HydroBody(
         name=name,
         link=link,
         placement_R=np.eye(3),
         placement_p=np.zeros(3),
         added_mass=np.diag(added),
-        linear_damping=r.vector("linear_damping", 6, nonnegative=True),
-        quadratic_damping=r.vector("quadratic_damping", 6, nonnegative=True),
-        volume_m3=r.number("volume_m3"),
+        linear_damping=r.vector("linear_damping", 6, at_least=0.0),
+        quadratic_damping=r.vector("quadratic_damping", 6, at_least=0.0),
+        volume_m3=r.number("volume_m3", at_least=0.0),
         cob=r.vector("center_of_buoyancy_m", 3),
     )
 
 
-def _cylinder_body(r: _Reader, name: str, link: str, rho: float, mass: float) -> HydroBody:
+def _cylinder_body(r: ConfigReader, name: str, link: str, rho: float, mass: float) -> HydroBody:
     """A slender cylinder (MATH.md 2.2, after Antonelli/Fossen; axis = x of its hydro frame).
 
     M_A = diag(0.1 m, πρr²l, πρr²l, 0, πρr²l³/12, πρr²l³/12); cross-flow drag ½ρC_D(2rl)|v|v on the
@@ -497,15 +428,15 @@ def _cylinder_body(r: _Reader, name: str, link: str, rho: float, mass: float) ->
     for key in ("added_mass", "linear_damping", "quadratic_damping", "volume_m3"):
         if r.has(key):
             r.fail(key, "derived from 'cylinder'; give one or the other")
-    c = _Reader(r.source, r.raw("cylinder"), f"{r.where}.cylinder", _CYLINDER_KEYS)
-    radius, length = c.number("radius_m", positive=True), c.number("length_m", positive=True)
+    c = r.child("cylinder", allowed=_CYLINDER_KEYS)
+    radius, length = c.number("radius_m", above=0.0), c.number("length_m", above=0.0)
     axis = c.vector("axis", 3)
     if np.linalg.norm(axis) < 1e-9:
         c.fail("axis", "must be a non-zero vector")
     if r.has("center_of_buoyancy_m"):
         r.fail("center_of_buoyancy_m", "a cylinder's CB is its centre; give 'cylinder.center_m'")
-    cd = r.number("drag_coefficient")
-    cd_axial = r.number("axial_drag_coefficient", default=0.0)
+    cd = r.number("drag_coefficient", at_least=0.0)
+    cd_axial = r.number("axial_drag_coefficient", at_least=0.0, default=0.0)
     area = math.pi * radius**2
     m_t = rho * area * length
     j_t = rho * area * length**3 / 12.0
@@ -524,7 +455,7 @@ def _cylinder_body(r: _Reader, name: str, link: str, rho: float, mass: float) ->
     )
 
 
-def _thruster(r: _Reader) -> Thruster:
+def _thruster(r: ConfigReader) -> Thruster:
     direction = r.vector("direction", 3)
     norm = np.linalg.norm(direction)
     if abs(norm - 1.0) > 1e-3:
@@ -533,6 +464,6 @@ def _thruster(r: _Reader) -> Thruster:
         name=r.text("name"),
         position=r.vector("position_m", 3),
         direction=direction / norm,
-        u_min=-r.number("max_reverse_n"),
-        u_max=r.number("max_forward_n", positive=True),
+        u_min=-r.number("max_reverse_n", at_least=0.0),
+        u_max=r.number("max_forward_n", above=0.0),
     )

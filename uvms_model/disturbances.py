@@ -26,6 +26,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .config_reader import ConfigReader, check_integer, check_number, check_vector
 from .frames import quaternion_from_rotation_vector, quaternion_multiply
 
 
@@ -33,32 +34,21 @@ class DisturbanceError(ValueError):
     """A disturbance spec (scenario section current, payload, sensor_noise) or input is invalid."""
 
 
-def _number(value: Any, key: str, minimum: float = 0.0, strictly: bool = False) -> float:
-    """A finite real >= minimum (> when strictly), or DisturbanceError naming key."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise DisturbanceError(f"{key}: expected a number, got {value!r}")
-    number = float(value)
-    rule = ">" if strictly else ">="
-    if not math.isfinite(number) or number < minimum or (strictly and number == minimum):
-        raise DisturbanceError(f"{key}: expected a finite number {rule} {minimum}, got {value!r}")
-    return number
+def _number(value: Any, key: str) -> float:
+    """A finite real >= 0, or DisturbanceError naming key."""
+    return check_number(value, key, DisturbanceError, at_least=0.0)
 
 
 def _seed(value: Any, key: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
-        raise DisturbanceError(f"{key}: expected an integer >= 0, got {value!r}")
-    return int(value)
+    """An integer >= 0, or DisturbanceError naming key."""
+    return check_integer(value, key, DisturbanceError, at_least=0)
 
 
-def _keys(section: Any, where: str, allowed: tuple[str, ...], required: tuple[str, ...]) -> None:
-    if not isinstance(section, Mapping):
-        raise DisturbanceError(f"{where}: expected a mapping, got {section!r}")
-    unknown = sorted(str(key) for key in section if key not in allowed)
-    if unknown:
-        raise DisturbanceError(f"{where}: unknown key(s) {unknown}; allowed: {sorted(allowed)}")
-    missing = [key for key in required if key not in section]
-    if missing:
-        raise DisturbanceError(f"{where}: missing key(s) {missing}")
+def _section(
+    section: Any, where: str, allowed: tuple[str, ...], required: tuple[str, ...]
+) -> None:
+    """Refuse a section that is not a mapping, has unknown keys or misses required ones."""
+    ConfigReader(section, DisturbanceError, where=where, allowed=allowed, required=required)
 
 
 # --- current -------------------------------------------------------------------------------------
@@ -76,7 +66,9 @@ class GaussMarkovSpec:
 
     def __post_init__(self) -> None:
         where = "current.gauss_markov"
-        tau_c = _number(self.time_constant_s, f"{where}.time_constant_s", strictly=True)
+        tau_c = check_number(
+            self.time_constant_s, f"{where}.time_constant_s", DisturbanceError, above=0.0
+        )
         object.__setattr__(self, "time_constant_s", tau_c)
         for key in ("sigma_m_s", "max_deviation_m_s"):
             object.__setattr__(self, key, _number(getattr(self, key), f"{where}.{key}"))
@@ -86,7 +78,7 @@ class GaussMarkovSpec:
     def from_config(cls, section: Mapping[str, Any]) -> "GaussMarkovSpec":
         """From the scenario's ``current.gauss_markov`` mapping (seed optional, default 0)."""
         required = ("time_constant_s", "sigma_m_s", "max_deviation_m_s")
-        _keys(section, "current.gauss_markov", (*required, "seed"), required)
+        _section(section, "current.gauss_markov", (*required, "seed"), required)
         return cls(**section)
 
 
@@ -101,16 +93,7 @@ class CurrentModel:
     def __init__(
         self, velocity_ned_m_s: ArrayLike, gauss_markov: GaussMarkovSpec | None = None
     ) -> None:
-        try:
-            V_c = np.array(velocity_ned_m_s, dtype=float)
-        except (TypeError, ValueError) as error:
-            raise DisturbanceError(
-                f"current.velocity_ned_m_s: expected 3 numbers, got {velocity_ned_m_s!r}"
-            ) from error
-        if V_c.shape != (3,) or not np.all(np.isfinite(V_c)):
-            raise DisturbanceError(
-                f"current.velocity_ned_m_s: expected 3 finite numbers, got {velocity_ned_m_s!r}"
-            )
+        V_c = check_vector(velocity_ned_m_s, 3, "current.velocity_ned_m_s", DisturbanceError)
         if gauss_markov is not None and not isinstance(gauss_markov, GaussMarkovSpec):
             raise DisturbanceError(
                 f"current.gauss_markov: expected a GaussMarkovSpec or None, got {gauss_markov!r}"
@@ -123,7 +106,7 @@ class CurrentModel:
     @classmethod
     def from_config(cls, section: Mapping[str, Any]) -> "CurrentModel":
         """From the scenario's ``current`` mapping: velocity_ned_m_s [3], optional gauss_markov."""
-        _keys(section, "current", ("velocity_ned_m_s", "gauss_markov"), ("velocity_ned_m_s",))
+        _section(section, "current", ("velocity_ned_m_s", "gauss_markov"), ("velocity_ned_m_s",))
         gauss_markov = section.get("gauss_markov")
         return cls(
             section["velocity_ned_m_s"],
@@ -182,7 +165,7 @@ class PayloadSpec:
     def from_config(cls, section: Mapping[str, Any]) -> "PayloadSpec":
         """From the scenario's ``payload`` mapping (attach_time_s optional, default 0)."""
         required = ("mass_kg", "volume_m3")
-        _keys(section, "payload", (*required, "attach_time_s"), required)
+        _section(section, "payload", (*required, "attach_time_s"), required)
         return cls(**section)
 
     def is_attached(self, t: float) -> bool:
@@ -248,7 +231,7 @@ class SensorNoise:
     @classmethod
     def from_config(cls, section: Mapping[str, Any]) -> "SensorNoise":
         """From the scenario's ``sensor_noise`` mapping; every key optional (default 0)."""
-        _keys(section, "sensor_noise", (*_NOISE_KEYS, "seed"), ())
+        _section(section, "sensor_noise", (*_NOISE_KEYS, "seed"), ())
         return cls(**section)
 
     def generator(self) -> np.random.Generator:

@@ -1,9 +1,10 @@
 """A simulation scenario: the UVMS, initial state, EE path, disturbances, model error, timing.
 
-One YAML file per scenario (config/scenarios/). ``extends: <name>`` starts from another scenario
-of the same folder and overrides what the file gives (mappings merge key by key, except
-``trajectory`` and ``model_error``, which are replaced whole; anything else is replaced), so a
-variant states only how it differs. The sections:
+One YAML file per scenario (config/scenarios/). ``extends: <name>`` (or ``<name>.yaml``) starts
+from another scenario, found beside the file or, failing that, in config/scenarios, and overrides
+what the file gives (mappings merge key by key, except ``trajectory`` and ``model_error``, which
+are replaced whole; anything else is replaced), so a variant states only how it differs. The
+sections:
 
 * ``description``: the description YAML, relative to the config folder (default: the BlueROV2
   Heavy + RRR arm).
@@ -23,15 +24,14 @@ Errors are :class:`ScenarioError` naming the file and the key.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
+from .config_reader import ConfigReader, read_yaml
 from .description import UvmsDescription, load_description
 from .disturbances import CurrentModel, DisturbanceError, PayloadSpec, SensorNoise
 from .errors import DescriptionError
@@ -108,42 +108,6 @@ class Scenario:
         )
 
 
-def _fail(source: Path, key: str, rule: str) -> ScenarioError:
-    return ScenarioError(f"{source}: key '{key}': {rule}")
-
-
-def _mapping(source: Path, data: Any, key: str, allowed: set[str]) -> Mapping[str, Any]:
-    if not isinstance(data, Mapping):
-        raise _fail(source, key, f"expected a mapping, got {data!r}")
-    unknown = sorted(set(data) - allowed)
-    if unknown:
-        raise _fail(source, f"{key}.{unknown[0]}" if key else unknown[0], "unknown key")
-    return data
-
-
-def _number(source: Path, data: Mapping[str, Any], key: str, where: str) -> float:
-    if key not in data:
-        raise _fail(source, f"{where}{key}", "missing")
-    value = data[key]
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise _fail(source, f"{where}{key}", f"expected a finite number, got {value!r}")
-    if value <= 0:
-        raise _fail(source, f"{where}{key}", f"expected a positive number, got {value}")
-    return float(value)
-
-
-def _vector(source: Path, data: Mapping[str, Any], key: str, where: str) -> np.ndarray:
-    if key not in data:
-        raise _fail(source, f"{where}{key}", "missing")
-    try:
-        arr = np.asarray(data[key], dtype=float)
-    except (TypeError, ValueError):
-        raise _fail(source, f"{where}{key}", f"expected 3 numbers, got {data[key]!r}") from None
-    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
-        raise _fail(source, f"{where}{key}", f"expected 3 finite numbers, got {data[key]!r}")
-    return arr
-
-
 def initial_state_and_tool(
     description: UvmsDescription,
     q0: np.ndarray,
@@ -175,51 +139,52 @@ def _merged(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, A
 
 def _read(source: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
     """The scenario mapping of a file, with ``extends`` resolved (cycles refused)."""
-    try:
-        raw = yaml.safe_load(source.read_text())
-    except OSError as exc:
-        raise ScenarioError(f"{source}: cannot read: {exc.strerror}") from exc
-    except yaml.YAMLError as exc:
-        raise ScenarioError(f"{source}: not valid YAML: {exc}") from exc
-    top = dict(_mapping(source, raw, "", _SECTIONS))
-    if "extends" not in top:
-        return top
-    base_path = source.parent / f"{top.pop('extends')}.yaml"
+    top = ConfigReader(read_yaml(source, ScenarioError), ScenarioError, source, allowed=_SECTIONS)
+    if not top.has("extends"):
+        return dict(top.data)
+    base_path = _base_path(source.parent, top.text("extends"))
     if base_path.resolve() in seen:
-        raise _fail(source, "extends", f"cycle through {base_path}")
-    return _merged(_read(base_path, (*seen, source.resolve())), top)
+        top.fail("extends", f"cycle through {base_path}")
+    own = {key: value for key, value in top.data.items() if key != "extends"}
+    return _merged(_read(base_path, (*seen, source.resolve())), own)
+
+
+def _base_path(folder: Path, name: str) -> Path:
+    """The file of ``extends: name``: in ``folder`` (the extending file's), else in the packaged
+    config/scenarios when ``name`` is a bare name or file name."""
+    file_name = name if Path(name).suffix in (".yaml", ".yml") else f"{name}.yaml"
+    beside = folder / file_name
+    if beside.exists() or Path(file_name).name != file_name:
+        return beside
+    packaged = _packaged_scenario(file_name)
+    return packaged if packaged.exists() else beside
 
 
 def load_scenario(path: str | Path) -> Scenario:
     """Load and validate a scenario YAML; the description it names is loaded too."""
     source = Path(path)
-    top = _read(source, ())
-    for key in ("name", "duration_s", "initial", "trajectory", "model_error", "timing"):
-        if key not in top:
-            raise _fail(source, key, "missing")
+    top = ConfigReader(
+        _read(source, ()),
+        ScenarioError,
+        source,
+        required=("name", "duration_s", "initial", "trajectory", "model_error", "timing"),
+    )
     description_file = config_dir() / top.get("description", "description/bluerov2_heavy_rrr.yaml")
     try:
         description = load_description(description_file)
     except DescriptionError as exc:
-        raise _fail(source, "description", str(exc)) from exc
+        top.fail("description", str(exc))
 
-    initial = _mapping(source, top["initial"], "initial", _INITIAL)
-    q0 = np.deg2rad(np.asarray(initial.get("joint_positions_deg", []), dtype=float))
-    if q0.shape != (description.n_joints,) or not np.all(np.isfinite(q0)):
-        raise _fail(
-            source,
-            "initial.joint_positions_deg",
-            f"expected {description.n_joints} finite angles, "
-            f"got {initial.get('joint_positions_deg')!r}",
-        )
+    initial = top.child("initial", allowed=_INITIAL)
+    q0 = np.deg2rad(initial.vector("joint_positions_deg", description.n_joints))
     if np.any(q0 < description.q_min) or np.any(q0 > description.q_max):
-        raise _fail(source, "initial.joint_positions_deg", "outside the joint limits")
-    vehicle_rpy = np.deg2rad(_vector(source, initial, "vehicle_rpy_deg", "initial."))
-    ee_position = _vector(source, initial, "ee_position_m", "initial.")
-    ee_rpy = np.deg2rad(_vector(source, initial, "ee_rpy_deg", "initial."))
+        initial.fail("joint_positions_deg", "outside the joint limits")
+    vehicle_rpy = np.deg2rad(initial.vector("vehicle_rpy_deg", 3))
+    ee_position = initial.vector("ee_position_m", 3)
+    ee_rpy = np.deg2rad(initial.vector("ee_rpy_deg", 3))
     state, R_tool = initial_state_and_tool(description, q0, vehicle_rpy, ee_position, ee_rpy)
 
-    disturbances = _mapping(source, top.get("disturbances", {}), "disturbances", _DISTURBANCES)
+    disturbances = top.child("disturbances", allowed=_DISTURBANCES, optional=True)
     current = disturbances.get("current", {"velocity_ned_m_s": [0.0, 0.0, 0.0]})
     noise = disturbances.get("sensor_noise", {})
     try:
@@ -229,44 +194,41 @@ def load_scenario(path: str | Path) -> Scenario:
             disturbances.get("payload", {"mass_kg": 0.0, "volume_m3": 0.0})
         )
     except DisturbanceError as exc:
-        raise _fail(source, "disturbances", str(exc)) from exc
+        top.fail("disturbances", str(exc))
 
-    model_error = _mapping(source, top["model_error"], "model_error", {"scale", "random", "seed"})
-    kinds = [k for k in ("scale", "random") if k in model_error]
+    model_error = top.child("model_error", allowed={"scale", "random", "seed"})
+    kinds = [k for k in ("scale", "random") if model_error.has(k)]
     if len(kinds) != 1:
-        raise _fail(source, "model_error", "give exactly one of 'scale' or 'random'")
-    error = model_error[kinds[0]]
-    if isinstance(error, bool) or not isinstance(error, int | float) or not 0 <= error < 1:
-        raise _fail(
-            source, f"model_error.{kinds[0]}", f"expected a number in [0, 1), got {error!r}"
-        )
+        top.fail("model_error", "give exactly one of 'scale' or 'random'")
+    model_error.number(kinds[0], at_least=0.0, below=1.0)
 
-    timing = _mapping(source, top["timing"], "timing", _TIMING)
-    rate = _number(source, timing, "control_rate_hz", "timing.")
-    plant_step = _number(source, timing, "plant_step_s", "timing.")
+    timing = top.child("timing", allowed=_TIMING)
+    rate = timing.number("control_rate_hz", above=0.0)
+    plant_step = timing.number("plant_step_s", above=0.0)
     period = 1.0 / rate
     if abs(period / plant_step - round(period / plant_step)) > 1e-9 or plant_step > period:
-        raise _fail(
-            source, "timing.plant_step_s", f"must divide the control period {period} s evenly"
-        )
-    duration = _number(source, top, "duration_s", "")
-    if not isinstance(top["trajectory"], Mapping):
-        raise _fail(source, "trajectory", "expected a mapping")
+        timing.fail("plant_step_s", f"must divide the control period {period} s evenly")
+    duration = top.number("duration_s", above=0.0)
+    trajectory = top.child("trajectory").data
     return Scenario(
-        name=str(top["name"]),
+        name=str(top.get("name")),
         source=source,
         description=description.with_tool_rotation(R_tool),
         duration_s=duration,
         initial_state=state,
-        trajectory=top["trajectory"],
+        trajectory=trajectory,
         current=current,
         payload=payload,
         sensor_noise=noise,
-        model_error=model_error,
+        model_error=model_error.data,
         control_rate_hz=rate,
         plant_step_s=plant_step,
-        raw=top,
+        raw=top.data,
     )
+
+
+def _packaged_scenario(file_name: str) -> Path:
+    return config_dir() / "scenarios" / file_name
 
 
 def scenario_path(name_or_path: str | Path) -> Path:
@@ -274,4 +236,4 @@ def scenario_path(name_or_path: str | Path) -> Path:
     path = Path(name_or_path)
     if path.suffix in (".yaml", ".yml") or path.exists():
         return path
-    return config_dir() / "scenarios" / f"{name_or_path}.yaml"
+    return _packaged_scenario(f"{name_or_path}.yaml")

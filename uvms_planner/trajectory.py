@@ -22,12 +22,13 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, NoReturn
+from typing import Any
 
 import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.spatial.transform import Rotation
 
+from uvms_model.config_reader import ConfigReader
 from uvms_model.frames import rotation_from_rpy
 from uvms_model.scenario import ScenarioError
 
@@ -228,61 +229,58 @@ def trajectory_from_config(
     names the file in error messages.
     """
     R0 = _rotation(R0, source)
-    reader = _Reader(cfg, source, "trajectory")
-    kind = reader.get("type")
-    if kind not in ("arc", "line", "waypoints"):
-        reader.fail("type", kind, "must be one of arc, line, waypoints")
+    reader = ConfigReader(cfg, ScenarioError, source, "trajectory")
+    kind = reader.choice("type", ("arc", "line", "waypoints"))
     reader.allow({"arc": _ARC_KEYS, "line": _LINE_KEYS, "waypoints": _WAYPOINTS_KEYS}[kind])
-    law = reader.get("time_law", "cubic")
-    if law not in TIME_LAWS:
-        reader.fail("time_law", law, f"must be one of {', '.join(TIME_LAWS)}")
+    law = reader.choice("time_law", TIME_LAWS, default="cubic")
     if kind == "waypoints":
         return _waypoints(reader, R0, law)
-    start, end = reader.vector("start_m"), reader.vector("end_m")
-    duration = reader.positive("duration_s")
+    start, end = reader.vector("start_m", 3), reader.vector("end_m", 3)
+    duration = reader.number("duration_s", above=0.0)
     if kind == "line":
         return LineTrajectory(start, end, duration, R0, law)
-    centre = reader.vector("centre_m")
+    centre = reader.vector("centre_m", 3)
     a, b = start - centre, end - centre
     r_start, r_end = np.linalg.norm(a), np.linalg.norm(b)
     if min(r_start, r_end) < _GEOMETRY_TOLERANCE:
-        reader.fail("centre_m", centre.tolist(), "must differ from start_m and end_m")
+        reader.fail("centre_m", f"must differ from start_m and end_m, got {centre.tolist()}")
     if np.linalg.norm(np.cross(a, b)) < _GEOMETRY_TOLERANCE * r_start * r_end:
         reader.fail(
-            "centre_m", centre.tolist(), "start_m - centre_m and end_m - centre_m are parallel"
+            "centre_m",
+            f"start_m - centre_m and end_m - centre_m are parallel, got {centre.tolist()}",
         )
     return ArcTrajectory(start, end, centre, duration, R0, law)
 
 
-def _waypoints(reader: _Reader, R0: np.ndarray, law: str) -> WaypointTrajectory:
-    entries = reader.get("waypoints")
-    if not isinstance(entries, list) or len(entries) < 2:
-        reader.fail("waypoints", entries, "must be a list of at least 2 waypoints")
-    readers = [reader.child(entry, f"waypoints[{i}]") for i, entry in enumerate(entries)]
+def _waypoints(reader: ConfigReader, R0: np.ndarray, law: str) -> WaypointTrajectory:
+    readers = reader.items("waypoints", at_least=2, allowed=_WAYPOINT_KEYS)
     positions, rotations, times = [], [], []
     rotation = R0
     for waypoint in readers:
-        waypoint.allow(_WAYPOINT_KEYS)
-        positions.append(waypoint.vector("position_m"))
+        positions.append(waypoint.vector("position_m", 3))
         if waypoint.has("rpy_deg"):
-            rotation = rotation_from_rpy(np.deg2rad(waypoint.vector("rpy_deg")))
+            rotation = rotation_from_rpy(np.deg2rad(waypoint.vector("rpy_deg", 3)))
         rotations.append(rotation)
         if waypoint.has("time_s"):
             times.append(waypoint.number("time_s"))
     if times and len(times) != len(readers):
-        raise ScenarioError(
-            f"{reader.source}: trajectory.waypoints: give time_s for every waypoint or for none"
-        )
+        reader.fail("waypoints", "give time_s for every waypoint or for none")
     if times:
         if times[0] != 0.0:
-            readers[0].fail("time_s", times[0], "the first waypoint must be at 0 s")
+            readers[0].fail("time_s", f"the first waypoint must be at 0 s, got {times[0]}")
         for i in range(1, len(times)):
             if not times[i] > times[i - 1]:
-                readers[i].fail("time_s", times[i], f"must exceed the previous {times[i - 1]}")
-        if reader.has("duration_s") and reader.positive("duration_s") != times[-1]:
-            reader.fail("duration_s", reader.get("duration_s"), "must equal the last time_s")
+                readers[i].fail(
+                    "time_s", f"must exceed the previous {times[i - 1]}, got {times[i]}"
+                )
+        if reader.has("duration_s"):
+            duration = reader.number("duration_s", above=0.0)
+            if duration != times[-1]:
+                reader.fail(
+                    "duration_s", f"must equal the last time_s {times[-1]}, got {duration}"
+                )
     else:
-        times = list(np.linspace(0.0, reader.positive("duration_s"), len(readers)))
+        times = list(np.linspace(0.0, reader.number("duration_s", above=0.0), len(readers)))
     return WaypointTrajectory(np.array(times), np.array(positions), np.array(rotations), law)
 
 
@@ -296,56 +294,3 @@ def _rotation(R0: Any, source: str) -> np.ndarray:
     ):
         raise ScenarioError(f"{source}: R0 (initial EE rotation) must be a rotation matrix")
     return R
-
-
-class _Reader:
-    """Typed access to one mapping of the scenario, with errors naming file and key path."""
-
-    def __init__(self, data: Any, source: str, where: str):
-        if not isinstance(data, Mapping):
-            raise ScenarioError(f"{source}: {where} must be a mapping, got {data!r}")
-        self.data, self.source, self.where = data, source, where
-
-    def fail(self, key: str, value: Any, rule: str) -> NoReturn:
-        raise ScenarioError(f"{self.source}: {self.where}.{key} = {value!r}: {rule}")
-
-    def child(self, data: Any, key: str) -> _Reader:
-        return _Reader(data, self.source, f"{self.where}.{key}")
-
-    def allow(self, keys: set[str]) -> None:
-        for key in self.data:
-            if key not in keys:
-                self.fail(key, self.data[key], f"unknown key (allowed: {', '.join(sorted(keys))})")
-
-    def has(self, key: str) -> bool:
-        return key in self.data
-
-    def get(self, key: str, default: Any = None) -> Any:
-        if key not in self.data:
-            if default is None:
-                raise ScenarioError(f"{self.source}: {self.where}.{key} is missing")
-            return default
-        return self.data[key]
-
-    def number(self, key: str) -> float:
-        value = self.get(key)
-        if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
-            self.fail(key, value, "must be a finite number")
-        return float(value)
-
-    def positive(self, key: str) -> float:
-        value = self.number(key)
-        if value <= 0.0:
-            self.fail(key, value, "must be > 0")
-        return value
-
-    def vector(self, key: str) -> np.ndarray:
-        value = self.get(key)
-        if (
-            not isinstance(value, list | tuple)
-            or len(value) != 3
-            or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in value)
-            or not np.all(np.isfinite(value))
-        ):
-            self.fail(key, value, "must be a list of 3 finite numbers")
-        return np.array(value, dtype=float)

@@ -92,7 +92,7 @@ def test_filtered_differentiator_follows_a_ramp_and_starts_at_zero():
         (lambda c: c.update(k_p=[1.0, 2.0]), "k_p"),
         (lambda c: c.update(gamma=-1.0), "gamma"),
         (lambda c: c.update(phi=[float("nan")] * 6), "phi"),
-        (lambda c: c.update(k_extra=1.0), "unknown gain"),
+        (lambda c: c.update(k_extra=1.0), r"unknown key\(s\) \['k_extra'\]"),
     ],
 )
 def test_bad_gains_are_refused_naming_the_key(edit, word):

@@ -69,7 +69,7 @@ def test_cylinder_links_get_derived_added_mass_damping_and_volume(description):
         ),
         (
             lambda d: d["bodies"][0].update(linear_damping=[-1, 0, 0, 0, 0, 0]),
-            ["bodies[0].linear_damping", "non-negative"],
+            ["bodies[0].linear_damping", ">= 0"],
         ),
         (
             lambda d: d["thrusters"][2].update(direction=[1, 1, 0]),

@@ -65,3 +65,27 @@ def test_extends_cycle_is_refused(tmp_path):
     (tmp_path / "b.yaml").write_text("extends: a\n")
     with pytest.raises(ScenarioError, match="cycle"):
         load_scenario(tmp_path / "a.yaml")
+
+
+@pytest.mark.parametrize("base", ["paper_arc", "paper_arc.yaml"])
+def test_extends_falls_back_to_the_packaged_scenarios(tmp_path, base):
+    path = tmp_path / "shorter.yaml"
+    path.write_text(f"extends: {base}\nname: shorter\nduration_s: 5.0\n")
+    scenario = load_scenario(path)
+    paper = load_scenario(scenario_path("paper_arc"))
+    assert scenario.name == "shorter" and scenario.duration_s == 5.0
+    assert scenario.trajectory == paper.trajectory
+
+
+def test_extends_prefers_a_base_beside_the_extending_file(tmp_path):
+    data = yaml.safe_load(scenario_path("paper_arc").read_text())
+    data["duration_s"] = 7.0
+    (tmp_path / "paper_arc.yaml").write_text(yaml.safe_dump(data))
+    (tmp_path / "variant.yaml").write_text("extends: paper_arc\nname: variant\n")
+    assert load_scenario(tmp_path / "variant.yaml").duration_s == 7.0
+
+
+def test_extends_of_a_missing_scenario_names_the_file(tmp_path):
+    (tmp_path / "variant.yaml").write_text("extends: no_such_base\n")
+    with pytest.raises(ScenarioError, match=r"no_such_base\.yaml: cannot read"):
+        load_scenario(tmp_path / "variant.yaml")

@@ -189,7 +189,7 @@ def _waypoints(*times):
 @pytest.mark.parametrize(
     ("cfg", "named"),
     [
-        ({**ARC, "speed": 1.0}, "trajectory.speed"),
+        ({**ARC, "speed": 1.0}, r"trajectory: unknown key\(s\) \['speed'\]"),
         ({k: v for k, v in ARC.items() if k != "duration_s"}, "trajectory.duration_s"),
         ({**ARC, "duration_s": -3.0}, "trajectory.duration_s"),
         ({**ARC, "duration_s": "long"}, "trajectory.duration_s"),
@@ -199,7 +199,7 @@ def _waypoints(*times):
         ({**ARC, "type": "spiral"}, "trajectory.type"),
         ({**ARC, "centre_m": A.tolist()}, "trajectory.centre_m"),
         ({**ARC, "centre_m": (2 * A - B).tolist()}, "trajectory.centre_m"),
-        ({**ARC, "type": "line"}, "trajectory.centre_m"),
+        ({**ARC, "type": "line"}, r"trajectory: unknown key\(s\) \['centre_m'\]"),
         (_waypoints(0.0), "trajectory.waypoints"),
         (_waypoints(0.0, 5.0, 5.0), r"trajectory.waypoints\[2\].time_s"),
         (_waypoints(1.0, 5.0), r"trajectory.waypoints\[0\].time_s"),
@@ -207,9 +207,9 @@ def _waypoints(*times):
         ({"type": "waypoints", "waypoints": [{"position_m": [0, 0, 0]}] * 2}, "duration_s"),
         (
             {"type": "waypoints", "waypoints": [{"position_m": [0, 0, 0], "yaw": 1}] * 2},
-            r"trajectory.waypoints\[0\].yaw",
+            r"trajectory\.waypoints\[0\]: unknown key\(s\) \['yaw'\]",
         ),
-        ({**_waypoints(0.0, 5.0), "start_m": [0, 0, 0]}, "trajectory.start_m"),
+        ({**_waypoints(0.0, 5.0), "start_m": [0, 0, 0]}, r"trajectory: .*\['start_m'\]"),
         ("arc", "trajectory"),
     ],
 )
