@@ -76,12 +76,15 @@ Stamp = float | Time
 NANOSECONDS_PER_SECOND: Final = 1_000_000_000
 QUATERNION_NORM_TOLERANCE: Final = 1e-3
 ROTATION_TOLERANCE: Final = 1e-6
+_EYE3: Final = np.eye(3)
 _INT32_MIN: Final = -(2**31)
 _INT32_MAX: Final = 2**31 - 1
 _XYZ: Final = ("x", "y", "z")
 _INTEGER: Final = (int, np.integer)
 _REAL: Final = (int, float, np.integer, np.floating)
 _XYZW: Final = ("x", "y", "z", "w")
+_VALID_NAMES: set[tuple[str, ...]] = set()  # name tuples already checked by _names
+_VALID_NAMES_MAX: Final = 64  # a bound, should a caller pass ever-new names
 
 
 class MessageError(ValueError):
@@ -353,6 +356,8 @@ def _finite(
     if values.ndim != 1 or (size is not None and values.size != size):
         expected = "a 1-D array" if size is None else f"{size} values"
         raise MessageError(topic, field, f"expected {expected}, got shape {values.shape}")
+    if np.isfinite(values).all():  # the per-step case: one reduction, no index search
+        return values
     bad = np.flatnonzero(~np.isfinite(values))
     if bad.size:
         i = int(bad[0])
@@ -375,12 +380,16 @@ def _names(names: Sequence[str], topic: str, field: str) -> tuple[str, ...]:
     if isinstance(names, str) or not isinstance(names, Sequence):
         raise MessageError(topic, field, f"expected a sequence of names, got {names!r}")
     result = tuple(names)
+    if result in _VALID_NAMES:  # a node passes the same few name lists every step
+        return result
     for name in result:
         if not isinstance(name, str) or not name:
             raise MessageError(topic, field, f"expected non-empty strings, got {name!r}")
     if len(set(result)) != len(result):
         repeated = sorted({name for name in result if result.count(name) > 1})
         raise MessageError(topic, field, f"repeated names {repeated}")
+    if len(_VALID_NAMES) < _VALID_NAMES_MAX:
+        _VALID_NAMES.add(result)
     return result
 
 
@@ -392,7 +401,8 @@ def _check_frame(actual: str, expected: str | None, topic: str, field: str) -> N
 def _unit_quaternion(value: ArrayLike, topic: str, field: str) -> NDArray[np.float64]:
     """A finite quaternion (4,) (x, y, z, w) of norm 1 within the tolerance, normalised."""
     quat = _vector(value, 4, topic, field)
-    norm = float(np.linalg.norm(quat))
+    x, y, z, w = quat.tolist()
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
     if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
         raise MessageError(
             topic,
@@ -411,12 +421,13 @@ def _quaternion_of_rotation(value: ArrayLike, topic: str, field: str) -> NDArray
     if R.shape != (3, 3):
         raise MessageError(topic, field, f"expected a (3, 3) rotation, got shape {R.shape}")
     _finite(R.ravel(), topic, field)
-    error = float(np.max(np.abs(R.T @ R - np.eye(3))))
-    if error > ROTATION_TOLERANCE or np.linalg.det(R) < 0.0:
+    error = float(np.max(np.abs(R.T @ R - _EYE3)))
+    # det = (r0 × r1) · r2 without numpy.linalg's per-call overhead
+    r0, r1, r2 = R
+    det = float(np.dot(np.cross(r0, r1), r2)) if error <= ROTATION_TOLERANCE else 0.0
+    if error > ROTATION_TOLERANCE or det < 0.0:
         raise MessageError(
-            topic,
-            field,
-            f"not a rotation (|RᵀR - I| = {error:.3g}, det = {np.linalg.det(R):.6g})",
+            topic, field, f"not a rotation (|RᵀR - I| = {error:.3g}, det = {np.linalg.det(R):.6g})"
         )
     return quaternion_from_rotation(R)
 
@@ -449,11 +460,9 @@ def _nanoseconds_of_stamp(stamp: Time, topic: str, field: str) -> int:
 
 
 def _pose(p: NDArray[np.float64], quat: NDArray[np.float64]) -> Pose:
-    x, y, z, w = (float(c) for c in quat)
-    return Pose(
-        position=Point(x=float(p[0]), y=float(p[1]), z=float(p[2])),
-        orientation=Quaternion(x=x, y=y, z=z, w=w),
-    )
+    px, py, pz = p.tolist()
+    x, y, z, w = quat.tolist()
+    return Pose(position=Point(x=px, y=py, z=pz), orientation=Quaternion(x=x, y=y, z=z, w=w))
 
 
 def _pose_from_msg(
@@ -468,7 +477,8 @@ def _pose_from_msg(
 
 
 def _vector3(v: NDArray[np.float64]) -> Vector3:
-    return Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+    x, y, z = v.tolist()
+    return Vector3(x=x, y=y, z=z)
 
 
 def _vector3_from_msg(v: Vector3, topic: str, field: str) -> NDArray[np.float64]:

@@ -16,6 +16,7 @@ Quaternions use the ROS order (x, y, z, w), Hamilton convention, R(q1 q2) = R(q1
 Units: metres, radians, m/s, rad/s. Every function accepts a leading batch shape ``...``.
 """
 
+import math
 from typing import Final
 
 import numpy as np
@@ -191,6 +192,8 @@ def quaternion_from_rotation(R: ArrayLike) -> NDArray[np.float64]:
     R is assumed orthonormal; a slightly non-orthonormal R gives the normalised nearby quaternion.
     """
     R = _matrices(R, "R", "quaternion_from_rotation")
+    if R.shape == (3, 3):
+        return _quaternion_of_one_rotation(R)
     batch = R.shape[:-2]
     m = R.reshape(-1, 3, 3)
     diagonal = np.diagonal(m, axis1=-2, axis2=-1)
@@ -218,6 +221,28 @@ def quaternion_from_rotation(R: ArrayLike) -> NDArray[np.float64]:
     return q.reshape(batch + (4,))
 
 
+def _quaternion_of_one_rotation(R: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Shepperd's method as above for one (3, 3) matrix, in scalar arithmetic (the per-step
+    case: numpy's per-call overhead dominates the vectorised form for a single matrix)."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    trace = r00 + r11 + r22
+    pivot = max(range(4), key=(r00, r11, r22, trace).__getitem__)
+    if pivot == 3:
+        q = [r21 - r12, r02 - r20, r10 - r01, 1.0 + trace]
+    else:
+        m = ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))
+        i = pivot
+        j = (i + 1) % 3
+        k = (j + 1) % 3
+        q = [0.0, 0.0, 0.0, m[k][j] - m[j][k]]
+        q[i] = 1.0 - trace + 2.0 * m[i][i]
+        q[j] = m[j][i] + m[i][j]
+        q[k] = m[k][i] + m[i][k]
+    norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    scale = (-1.0 if q[3] < 0.0 else 1.0) / norm
+    return np.array([c * scale for c in q])
+
+
 def rotation_from_quaternion(q: ArrayLike) -> NDArray[np.float64]:
     """Rotation matrix of quaternion q = (x, y, z, w), normalised first: (..., 4) -> (..., 3, 3).
 
@@ -231,6 +256,15 @@ def rotation_from_quaternion(q: ArrayLike) -> NDArray[np.float64]:
             f"got norms {norm[..., 0]}"
         )
     u = q / norm
+    if q.shape == (4,):  # one quaternion (the per-step case): scalar arithmetic
+        x, y, z, w = u.tolist()
+        return np.array(
+            [
+                [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)],
+                [2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)],
+                [2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)],
+            ]
+        )
     x, y, z, w = u[..., 0], u[..., 1], u[..., 2], u[..., 3]
     R = np.empty(q.shape[:-1] + (3, 3))
     R[..., 0, 0] = 1.0 - 2.0 * (y * y + z * z)

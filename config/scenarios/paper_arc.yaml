@@ -41,4 +41,4 @@ model_error:
 
 timing:
   control_rate_hz: 100.0
-  plant_step_s: 0.005   # RK4 step; metrics equal a 1 ms run to 5 digits (bench/bench_plant_step.py)
+  plant_step_s: 0.01    # RK4 step: within 1e-10 m of a 1 ms run at 1/10 the cost (bench_plant_step)

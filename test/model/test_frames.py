@@ -163,6 +163,20 @@ def test_quaternion_rotation_round_trips(rng):
     np.testing.assert_allclose(R_back, R, atol=1e-14)
 
 
+def test_single_rotation_fast_path_equals_the_batch_form(rng):
+    # random rotations and the four Shepperd pivots (trace, x, y, z largest)
+    R = frames.rotation_from_quaternion(rng.normal(size=(500, 4)))
+    half_turns = np.array([np.eye(3), np.diag([1.0, -1, -1]), np.diag([-1.0, 1, -1])])
+    R = np.concatenate([R, half_turns, [np.diag([-1.0, -1, 1])]])
+    batch = frames.quaternion_from_rotation(R)
+    single = np.array([frames.quaternion_from_rotation(m) for m in R])
+    np.testing.assert_allclose(single, batch, atol=1e-15)
+    assert np.all(single[:, 3] >= 0.0)
+    back = np.array([frames.rotation_from_quaternion(q) for q in single])
+    np.testing.assert_allclose(back, frames.rotation_from_quaternion(single), atol=1e-15)
+    np.testing.assert_allclose(back, R, atol=1e-12)
+
+
 def test_quaternion_of_half_turns_is_exact():
     # Trace -1: every diagonal pivot of Shepperd's method is exercised.
     for axis in np.eye(3):
