@@ -8,14 +8,17 @@ recorder's receive times (its ``receive_times`` file, CLOCK_MONOTONIC): from rec
 k, which is when the plant can integrate step k; the full step period is odometry k to k+1.
 
 Real time (a 10 s variant of paper_arc): the period of the plant's 100 Hz state loop as the
-recorder receives ``odometry`` (so DDS delivery adds to the plant's own timer jitter), p99 of
-|period - 10 ms| over the part of the run where the controller is in charge.
+recorder receives ``odometry`` (so DDS delivery and the recorder's own queueing add to the
+plant's timer jitter), p99 of |period - 10 ms| over the part of the run where the controller is
+in charge; and the plant's own figure from its last /diagnostics report: p99 of |tick period -
+plant step| at the instant each tick starts, and the ticks it skipped (overruns).
 
 Prints figures, asserts nothing. Run it with ``make bench`` or ``python bench/bench_graph.py``.
 """
 
 from __future__ import annotations
 
+import argparse
 import csv
 import json
 import shutil
@@ -26,8 +29,12 @@ from pathlib import Path
 
 import numpy as np
 
+from msg_defs import diagnostics as diag
+from msg_defs.topics import DIAGNOSTICS
+from uvms_analysis.bag import read_messages
 from uvms_bringup.runner import RunSpec, resolve_scenario, run_one
 from uvms_model.paths import config_dir
+from uvms_plant.parameters import NODE_NAME as PLANT_NODE
 
 CASE = "proposed_c1"
 
@@ -42,7 +49,9 @@ def _receive_times(path: Path) -> dict[str, dict[int, int]]:
     return times
 
 
-def _run(scenario: str, out: Path, mode: str) -> tuple[dict, dict[str, dict[int, int]]]:
+def _run(
+    scenario: str, out: Path, mode: str, plant: dict | None = None
+) -> tuple[dict, dict[str, dict[int, int]]]:
     path, name, duration = resolve_scenario(scenario)
     receive = out / "receive_times.csv"
     spec = RunSpec(
@@ -52,12 +61,22 @@ def _run(scenario: str, out: Path, mode: str) -> tuple[dict, dict[str, dict[int,
         CASE,
         out,
         mode,
-        extra_parameters={"recorder": {"receive_times": str(receive)}},
+        extra_parameters={"recorder": {"receive_times": str(receive)}, "plant": plant or {}},
     )
     outcome = run_one(spec)
     if outcome.error:
         sys.exit(f"bench_graph: the {mode} run failed: {outcome.error}")
     return outcome.metrics or {}, _receive_times(receive)
+
+
+def _last_plant_status(bag: Path) -> dict[str, str]:
+    """The values of the plant's last /diagnostics status in the bag."""
+    values: dict[str, str] = {}
+    for _, array in read_messages(bag, [DIAGNOSTICS.name]).by_topic.get(DIAGNOSTICS.name, []):
+        for status in array.status:
+            if status.name.endswith(PLANT_NODE):
+                values = {kv.key: kv.value for kv in status.values}
+    return values
 
 
 def _ms(values: np.ndarray) -> str:
@@ -81,31 +100,53 @@ def lockstep(work: Path) -> None:
     print(f"  step period state k -> k+1:       {_ms(period)}")
 
 
-def realtime(work: Path) -> None:
+def realtime(work: Path, priority: int) -> None:
     folder = work / "scenarios"
     folder.mkdir(parents=True)
     shutil.copy(config_dir() / "scenarios" / "paper_arc.yaml", folder / "paper_arc.yaml")
     scenario = folder / "arc_10s.yaml"
     scenario.write_text("extends: paper_arc\nname: arc_10s\nduration_s: 10.0\n")
-    metrics, times = _run(str(scenario), work / "realtime", "realtime")
+    plant = {"realtime_priority": priority} if priority else None
+    metrics, times = _run(str(scenario), work / "realtime", "realtime", plant)
     state = times["/odometry"]
     wrench = times["/controller/wrench"]
     start = min(wrench) if wrench else min(state)  # from the first command on
     received = np.array([state[s] for s in sorted(state) if s >= start])
     period = np.diff(received) / 1e6
     jitter = np.abs(period - 10.0)
-    print(f"real time, 10 s of paper_arc {CASE} ({len(received)} states after the first command)")
+    print(
+        f"real time, 10 s of paper_arc {CASE} ({len(received)} states after the first command, "
+        f"plant realtime_priority {priority})"
+    )
     print(f"  real-time factor: {metrics.get('real_time_factor', float('nan')):.3f}")
     print(f"  period of the 100 Hz state loop: {_ms(period)}")
-    print(f"  jitter |period - 10 ms|: p99 {np.percentile(jitter, 99):.2f} ms")
+    print(f"  jitter |period - 10 ms|: p99 {np.percentile(jitter, 99):.2f} ms (as received)")
+    plant = _last_plant_status(work / "realtime" / CASE / "bag")
+    print(
+        f"  plant's own tick jitter |period - plant step|: p99 "
+        f"{1e3 * float(plant.get(diag.STEP_JITTER_P99, 'nan')):.3f} ms, "
+        f"overruns {plant.get(diag.STEP_OVERRUNS, '?')}"
+    )
     print("  metrics:", json.dumps({k: metrics.get(k) for k in ("steps", "missed_steps")}))
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--mode", choices=("both", "lockstep", "realtime"), default="both")
+    parser.add_argument(
+        "--realtime-priority",
+        type=int,
+        default=0,
+        metavar="P",
+        help="the plant's realtime_priority parameter in the real-time run (SCHED_FIFO 1-99)",
+    )
+    args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="bench_graph_") as folder:
         work = Path(folder)
-        lockstep(work)
-        realtime(work)
+        if args.mode in ("both", "lockstep"):
+            lockstep(work)
+        if args.mode in ("both", "realtime"):
+            realtime(work, args.realtime_priority)
 
 
 if __name__ == "__main__":

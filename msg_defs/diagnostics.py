@@ -47,6 +47,8 @@ LAST_REJECTION: Final = "last_rejection"  # the reason of the last refusal
 INVALID_OUTPUTS: Final = "invalid_outputs"  # core results not publishable (failsafe instead)
 FAILSAFE: Final = "failsafe"  # "true" while the failsafe command is out
 FAILSAFE_COUNT: Final = "failsafe_periods"  # periods on the failsafe since start-up
+STEP_JITTER_P99: Final = "step_jitter_p99_s"  # real time: p99 |tick period - plant step| [s]
+STEP_OVERRUNS: Final = "step_overruns"  # real time: plant ticks skipped after a late one
 INPUT_AGE: Final = "input_age_s"  # wall time since the last input [s]
 
 

@@ -25,17 +25,26 @@ topic holds two different messages with one stamp, the first recorded is used an
 counted (``conflicts``).
 
 The run's metadata (rosbag2 custom_data, see uvms_bringup/recorder.py): ``scenario``,
-``parameters``, ``git_revision``, ``recorder``. :func:`recover_bag` rebuilds a bag whose recorder
-was killed (no summary, no metadata.yaml) from its complete MCAP chunks.
+``parameters``, ``git_revision``, ``recorder``.
+
+What is refused, with a BagError saying why (``uvms analyse`` prints it as one line): a path that
+is not a bag folder; a bag lacking one of the topics every step needs (STEP_TOPICS, named in the
+message); a contract topic recorded with another message type than the contract's, or with a
+message definition whose fields differ from ROS 2 Jazzy's (the typestore every bag is decoded
+with), naming the topic, the expected and the found layout.
+
+A damaged bag: :func:`recover_bag` rebuilds a bag whose recorder was killed (no summary, no
+metadata.yaml) in place from its complete MCAP chunks; :func:`readable_bag` gives a rebuilt copy
+in a temporary folder, with a :class:`Recovery` saying how much was lost, and leaves the bag
+alone (what ``uvms analyse`` uses).
 """
 
 from __future__ import annotations
 
 import contextlib
 import shutil
-import struct
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Final
@@ -45,7 +54,7 @@ import yaml
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.rosbag2.errors import ReaderError
 from rosbags.rosbag2.metadata import parse_qos
-from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 from msg_defs import convert
@@ -63,6 +72,7 @@ from msg_defs.topics import (
     TOPICS,
     VEHICLE_REFERENCE,
     WRENCH_COMMAND,
+    type_name,
 )
 from uvms_model.description import UvmsDescription, load_description
 from uvms_model.kinematics import Kinematics
@@ -80,16 +90,21 @@ RECORDER_KEY: Final = "recorder"
 
 # Keys a plant may report its missed (timed-out) lockstep steps under, in its /diagnostics values.
 MISSED_STEP_KEYS: Final = ("missed_steps", "missed steps", "timeouts", "timed_out_steps")
+# The key the plant reports the steps of the whole run under (uvms_plant.node).
+RUN_STEPS_KEY: Final = "run_steps"
 # Relative tolerance for "a thruster sits at its limit" (the plant clips exactly: u = u_max).
 SATURATION_TOLERANCE: Final = 1e-9
 
-_STEP_TOPICS: Final = (
+STEP_TOPICS: Final = (
     ODOMETRY.name,
     JOINT_STATES.name,
     EE_REFERENCE.name,
     WRENCH_COMMAND.name,
     JOINT_EFFORT_COMMAND.name,
 )
+"""The topics every step of the analysis needs: a bag without one of them is refused."""
+# The MCAP magic, at both ends of a complete file (a killed recorder's file lacks the end one).
+_MCAP_MAGIC: Final = b"\x89MCAP0\r\n"
 
 
 class BagError(RuntimeError):
@@ -171,7 +186,12 @@ def read_messages(bag_path: str | Path, topics: Any = None) -> BagMessages:
     try:
         with Reader(path) as reader:
             connections = [c for c in reader.connections if c.topic in contract_of]
+            definitions = _stored_definitions(path)
             for connection in connections:
+                definition = definitions.get((connection.topic, connection.msgtype))
+                _check_layout(
+                    path, typestore, connection, contract_of[connection.topic], definition
+                )
                 result.connections[contract_of[connection.topic]] = connection
             for connection, timestamp, raw in reader.messages(connections=connections):
                 name = contract_of[connection.topic]
@@ -180,6 +200,94 @@ def read_messages(bag_path: str | Path, topics: Any = None) -> BagMessages:
     except ReaderError as error:
         raise BagError(f"{path}: cannot read the bag: {error}") from None
     return result
+
+
+def _stored_definitions(path: Path) -> dict[tuple[str, str], str]:
+    """{(topic, type): message definition} of the MCAP schemas of a bag, per channel (rosbags'
+    Reader hands one definition to every connection of a type)."""
+    from mcap.reader import make_reader
+
+    definitions: dict[tuple[str, str], str] = {}
+    for file in sorted(path.glob("*.mcap")):
+        try:
+            with file.open("rb") as stream:
+                summary = make_reader(stream).get_summary()
+        except Exception:  # the mcap package's errors; rosbags' Reader reports a bad file
+            continue
+        if summary is None:
+            continue
+        for channel in summary.channels.values():
+            schema = summary.schemas.get(channel.schema_id)
+            if schema is not None and schema.encoding == "ros2msg":
+                text = schema.data.decode(errors="replace")
+                definitions.setdefault((channel.topic, schema.name), text)
+    return definitions
+
+
+def _check_layout(
+    path: Path, typestore: Typestore, connection: Any, name: str, definition: str | None
+) -> None:
+    """BagError unless the connection of contract topic ``name`` holds the contract's type, as
+    ROS 2 Jazzy defines it (the stored message definition and type hash, where stored)."""
+    expected = type_name(TOPICS[name])
+    found = connection.msgtype
+    if found != expected:
+        raise BagError(
+            f"{path}: topic {connection.topic} holds {found} messages, the contract says "
+            f"{expected}: a message layout the analysis does not know"
+        )
+    reason = _definition_mismatch(typestore, found, definition, connection.digest)
+    if reason is not None:
+        raise BagError(
+            f"{path}: topic {connection.topic} ({found}) was recorded with a message definition "
+            f"unlike ROS 2 Jazzy's, which the analysis decodes with: {reason}"
+        )
+
+
+def _definition_mismatch(
+    typestore: Typestore, msgtype: str, definition: str | None, digest: str | None
+) -> str | None:
+    """Why a stored message definition (``ros2msg``) or type hash (RIHS01) differs from the
+    typestore's, None if it does not or nothing is stored to compare. Fields are compared, not
+    text: the comments and spacing of a ``ros2 bag`` recording do not matter."""
+    reason = _fields_mismatch(typestore, msgtype, definition) if definition else None
+    known = typestore.hash_rihs01(msgtype)
+    if reason is None and digest and digest.startswith("RIHS01_") and digest != known:
+        reason = f"type hash {digest}, Jazzy's is {known}"
+    return reason
+
+
+def _fields_mismatch(typestore: Typestore, msgtype: str, data: str) -> str | None:
+    """The first type of a ``ros2msg`` definition whose fields differ from the typestore's."""
+    try:
+        types = get_types_from_msg(data, msgtype)
+    except Exception as error:  # rosbags' parser raises its own errors
+        return f"its definition does not parse ({error})"
+    for typename, (_, fields) in types.items():
+        known_def = typestore.fielddefs.get(typename)
+        if known_def is None:
+            return f"{typename} is not a ROS 2 Jazzy type"
+        known_fields = known_def[1]
+        if fields == known_fields:
+            continue
+        names, known_names = [f[0] for f in fields], [f[0] for f in known_fields]
+        if names != known_names:
+            extra = [n for n in names if n not in known_names]
+            lacking = [n for n in known_names if n not in names]
+            detail = ", ".join(
+                part
+                for part in (
+                    f"fields {extra} not in Jazzy's" if extra else "",
+                    f"lacks {lacking}" if lacking else "",
+                    "" if extra or lacking else f"fields in another order {names}",
+                )
+                if part
+            )
+        else:
+            differing = [a[0] for a, b in zip(fields, known_fields, strict=True) if a != b]
+            detail = f"fields {differing} have another type"
+        return f"{typename}: {detail}"
+    return None
 
 
 def _decode(typestore: Typestore, raw: bytes, msgtype: str, topic: str) -> Any:
@@ -255,11 +363,16 @@ def _diagnostics(messages: BagMessages) -> list[dict[str, Any]]:
 
 def _reported_missed_steps(statuses: list[dict[str, Any]]) -> int | None:
     """The last count of missed steps a plant reported on /diagnostics, None if none did."""
+    return _reported_count(statuses, MISSED_STEP_KEYS)
+
+
+def _reported_count(statuses: list[dict[str, Any]], keys: tuple[str, ...]) -> int | None:
+    """The last count a plant reported under one of ``keys`` on /diagnostics, None if none."""
     reported = None
     for status in statuses:
         if "plant" not in status["name"]:
             continue
-        for key in MISSED_STEP_KEYS:
+        for key in keys:
             value = status["values"].get(key)
             if value is not None:
                 with contextlib.suppress(ValueError):
@@ -282,7 +395,8 @@ def read_run(
     parameters, git_revision, custom_data, dt [s], stamps_ns (K,), topic_counts, missing (per
     topic: state stamps without it), incomplete_steps, conflicts, ee_pose_source
     (``plant/ee_pose``, ``kinematics`` or both), ee_pose_from_kinematics (steps), diagnostics
-    (every status), reported_missed_steps, description, warnings.
+    (every status), reported_missed_steps, run_steps (the steps of the whole run as the plant
+    reported them, None if it did not), description, warnings.
     """
     try:
         return _read_run(bag_path, description)
@@ -294,6 +408,13 @@ def _read_run(
     bag_path: str | Path, description: UvmsDescription | None
 ) -> tuple[RunRecord, dict[str, Any]]:
     messages = read_messages(bag_path)
+    absent = [topic for topic in STEP_TOPICS if not messages.by_topic.get(topic)]
+    if absent:
+        raise BagError(
+            f"{messages.path}: no {', '.join(absent)} in the bag (topics in the recorder's "
+            f"namespace {_namespace(messages.custom_data)}): every step needs "
+            f"{', '.join(STEP_TOPICS)}"
+        )
     custom = messages.custom_data
     warnings: list[str] = []
     scenario = scenario_of_bag(custom)
@@ -308,17 +429,14 @@ def _read_run(
 
     stamped = {}
     conflicts = {}
-    for topic in (*_STEP_TOPICS, EE_POSE.name, THRUSTERS.name):
+    for topic in (*STEP_TOPICS, EE_POSE.name, THRUSTERS.name):
         stamped[topic], conflicts[topic] = messages.stamped(topic)
-    for topic in (ODOMETRY.name, JOINT_STATES.name):
-        if not stamped[topic]:
-            raise BagError(f"{messages.path}: no {topic} messages: the bag holds no run")
     state_stamps = sorted(set(stamped[ODOMETRY.name]) & set(stamped[JOINT_STATES.name]))
     missing = {
         topic: sum(1 for stamp in state_stamps if stamp not in stamped[topic])
-        for topic in (*_STEP_TOPICS, EE_POSE.name, THRUSTERS.name)
+        for topic in (*STEP_TOPICS, EE_POSE.name, THRUSTERS.name)
     }
-    steps = [s for s in state_stamps if all(s in stamped[topic] for topic in _STEP_TOPICS)]
+    steps = [s for s in state_stamps if all(s in stamped[topic] for topic in STEP_TOPICS)]
     if not steps:
         raise BagError(
             f"{messages.path}: no step has its state, EE reference and commands all recorded "
@@ -393,6 +511,7 @@ def _read_run(
         "ee_pose_from_kinematics": from_kinematics,
         "diagnostics": statuses,
         "reported_missed_steps": _reported_missed_steps(statuses),
+        "run_steps": _reported_count(statuses, (RUN_STEPS_KEY,)),
         "description": description,
         "warnings": warnings,
     }
@@ -446,7 +565,11 @@ def metrics_from_bag(
     plant reported on /diagnostics, else the steps of the bag without a complete answer),
     ``incomplete_steps``, ``ee_pose_source`` and ``git_revision``.
     """
-    record, extras = read_run(bag_path, description)
+    return metrics_of_run(*read_run(bag_path, description))
+
+
+def metrics_of_run(record: RunRecord, extras: Mapping[str, Any]) -> dict[str, Any]:
+    """:func:`metrics_from_bag` of what :func:`read_run` returned (the bag is not read again)."""
     used = extras["description"]
     metrics: dict[str, Any] = {
         "case": extras["case"],
@@ -464,8 +587,171 @@ def metrics_from_bag(
 # --- a killed recorder's bag ---------------------------------------------------------------------
 
 
+@dataclass(frozen=True)
+class Recovery:
+    """What rebuilding a damaged bag kept and lost.
+
+    reason: why the bag needed it; file: the damaged MCAP; file_bytes: its size; complete_bytes:
+    where its last complete record ends (the rest, a torn chunk, is lost); chunks and messages:
+    the complete chunks and their messages, kept; custom_data: whether the run's metadata
+    survived (a killed recorder writes it only on close).
+    """
+
+    reason: str
+    file: Path
+    file_bytes: int
+    complete_bytes: int
+    chunks: int
+    messages: int
+    custom_data: bool
+
+    @property
+    def lost_bytes(self) -> int:
+        return self.file_bytes - self.complete_bytes
+
+
+@dataclass
+class _Salvage:
+    """The complete records of a damaged MCAP file."""
+
+    schemas: dict[int, Any] = field(default_factory=dict)
+    channels: dict[int, Any] = field(default_factory=dict)
+    messages: list[tuple[int, int, bytes]] = field(default_factory=list)
+    chunks: int = 0
+    complete_bytes: int = 0
+
+
+def _salvage(file: Path) -> _Salvage:
+    """Schemas, channels and the messages of every complete chunk of an MCAP file, read until
+    the first torn or invalid record (BagError when not even the MCAP header is there)."""
+    from mcap.records import Channel, Chunk, Message, Schema
+    from mcap.stream_reader import StreamReader, breakup_chunk
+
+    found = _Salvage()
+    with file.open("rb") as stream:
+        reader = StreamReader(stream, skip_magic=False, emit_chunks=True, validate_crcs=True)
+        try:
+            for record in reader.records:
+                inner = (
+                    breakup_chunk(record, validate_crc=True)
+                    if isinstance(record, Chunk)
+                    else [record]
+                )
+                for item in inner:
+                    if isinstance(item, Schema):
+                        found.schemas[item.id] = item
+                    elif isinstance(item, Channel):
+                        found.channels[item.id] = item
+                    elif isinstance(item, Message):
+                        found.messages.append((item.channel_id, item.log_time, item.data))
+                found.chunks += isinstance(record, Chunk)
+                found.complete_bytes = stream.tell()
+        except Exception as error:  # a torn record, a bad CRC, a decompressor's error...
+            if found.complete_bytes == 0:
+                raise BagError(f"{file}: not an MCAP file ({error})") from None
+            # the torn tail: everything before it is complete
+    return found
+
+
+def _write_salvage(found: _Salvage, folder: Path, custom: Mapping[str, str] | None) -> Path:
+    """A fresh bag folder (it must not exist) holding what ``found`` kept."""
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    writer = Writer(folder, version=9, storage_plugin=StoragePlugin.MCAP)
+    writer.open()
+    connections = {}
+    for channel_id, channel in sorted(found.channels.items()):
+        schema = found.schemas.get(channel.schema_id)
+        msgdef = schema.data.decode() if schema is not None else None
+        name = schema.name if schema is not None else ""
+        connections[channel_id] = writer.add_connection(
+            channel.topic,
+            name,
+            typestore=typestore,
+            msgdef=msgdef,
+            rihs01=_rihs01(typestore, name) if schema is not None else None,
+            offered_qos_profiles=parse_qos(channel.metadata.get("offered_qos_profiles", "")),
+        )
+    for channel_id, stamp, data in sorted(found.messages, key=lambda item: item[1]):
+        if channel_id in connections:
+            writer.write(connections[channel_id], stamp, data)
+    for key, value in (custom or {}).items():
+        writer.set_custom_data(key, value)
+    writer.close()
+    return folder
+
+
+def _rihs01(typestore: Typestore, msgtype: str) -> str:
+    """The Jazzy type hash of ``msgtype``, a placeholder for a type Jazzy does not know (the
+    analysis then refuses the topic by its type, with the reason)."""
+    try:
+        return typestore.hash_rihs01(msgtype)
+    except Exception:  # rosbags raises TypesysError and KeyError for unknown types
+        return "RIHS01_" + "0" * 64
+
+
+def _single_mcap(path: Path) -> Path:
+    files = sorted(path.glob("*.mcap"))
+    if not files:
+        raise BagError(f"{path}: not a bag (no metadata.yaml, no .mcap file)")
+    if len(files) != 1:
+        raise BagError(f"{path}: expected one .mcap file, found {len(files)}")
+    return files[0]
+
+
+def _damage(path: Path) -> str | None:
+    """Why a bag folder needs rebuilding (no metadata.yaml, an MCAP without its end), or None;
+    BagError when it is no bag at all."""
+    if not path.is_dir():
+        raise BagError(f"{path}: not a bag folder (expected a rosbag2 folder with an MCAP)")
+    if not (path / "metadata.yaml").is_file():
+        _single_mcap(path)
+        return "no metadata.yaml: its recorder did not close it"
+    files = sorted(path.glob("*.mcap"))
+    if len(files) == 1:
+        size = files[0].stat().st_size
+        with files[0].open("rb") as stream:
+            stream.seek(max(0, size - len(_MCAP_MAGIC)))
+            if stream.read() != _MCAP_MAGIC:
+                return f"{files[0].name} ends without its MCAP footer"
+    return None
+
+
+@contextlib.contextmanager
+def readable_bag(bag_path: str | Path) -> Iterator[tuple[Path, Recovery | None]]:
+    """``(path to read, None)`` for a whole bag; for a damaged one (a killed recorder's: no
+    metadata.yaml, or an MCAP cut short) ``(rebuilt copy, Recovery)``: its complete chunks in a
+    temporary folder, removed on exit. The bag itself is never changed.
+
+    BagError when the path is no bag, or nothing of it can be read.
+    """
+    path = Path(bag_path)
+    reason = _damage(path)
+    if reason is None:
+        yield path, None
+        return
+    file = _single_mcap(path)
+    custom: dict[str, str] = {}
+    if (path / "metadata.yaml").is_file():
+        with contextlib.suppress(BagError):
+            custom = custom_data(path)
+    found = _salvage(file)
+    if not found.messages:
+        raise BagError(f"{path}: {reason}, and {file.name} holds no complete chunk")
+    recovery = Recovery(
+        reason=reason,
+        file=file,
+        file_bytes=file.stat().st_size,
+        complete_bytes=found.complete_bytes,
+        chunks=found.chunks,
+        messages=len(found.messages),
+        custom_data=bool(custom),
+    )
+    with tempfile.TemporaryDirectory(prefix="uvms_recovered_") as folder:
+        yield _write_salvage(found, Path(folder) / path.name, custom), recovery
+
+
 def recover_bag(bag_path: str | Path, custom: Mapping[str, str] | None = None) -> tuple[Path, int]:
-    """Make a bag whose recorder died readable again: (bag path, messages kept).
+    """Make a bag whose recorder died readable again, in place: (bag path, messages kept).
 
     The MCAP of a killed recorder has its complete chunks but no summary and no metadata.yaml.
     Its schemas, channels (with their offered QoS) and the messages of every complete chunk are
@@ -473,54 +759,17 @@ def recover_bag(bag_path: str | Path, custom: Mapping[str, str] | None = None) -
     damaged``); ``custom`` becomes its custom_data (the recorder writes its own only on close).
     A bag that has its metadata.yaml is left alone (messages kept: -1).
     """
-    from mcap.exceptions import McapError
-    from mcap.records import Channel, Message, Schema
-    from mcap.stream_reader import StreamReader
-
     path = Path(bag_path)
     if (path / "metadata.yaml").is_file():
         return path, -1
-    files = sorted(path.glob("*.mcap"))
-    if len(files) != 1:
-        raise BagError(f"{path}: expected one .mcap file to recover, found {len(files)}")
-    damaged = files[0]
-    schemas: dict[int, Any] = {}
-    channels: dict[int, Any] = {}
-    kept: list[tuple[int, int, bytes]] = []
-    with damaged.open("rb") as stream:
-        reader = StreamReader(stream, skip_magic=False, validate_crcs=True)
-        try:
-            for record in reader.records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    channels[record.id] = record
-                elif isinstance(record, Message):
-                    kept.append((record.channel_id, record.log_time, record.data))
-        except (McapError, EOFError, struct.error, ValueError):
-            pass  # the truncated tail: everything before it is complete
-    typestore = get_typestore(Stores.ROS2_JAZZY)
+    damaged = _single_mcap(path)
+    try:
+        found = _salvage(damaged)
+    except BagError:
+        found = _Salvage()
     staging = path.with_name(path.name + ".recovering")
     shutil.rmtree(staging, ignore_errors=True)
-    writer = Writer(staging, version=9, storage_plugin=StoragePlugin.MCAP)
-    writer.open()
-    connections = {}
-    for channel_id, channel in sorted(channels.items()):
-        schema = schemas.get(channel.schema_id)
-        msgdef = schema.data.decode() if schema is not None else None
-        connections[channel_id] = writer.add_connection(
-            channel.topic,
-            schema.name if schema is not None else "",
-            typestore=typestore,
-            msgdef=msgdef,
-            rihs01=typestore.hash_rihs01(schema.name) if schema is not None else None,
-            offered_qos_profiles=parse_qos(channel.metadata.get("offered_qos_profiles", "")),
-        )
-    for channel_id, stamp, data in sorted(kept, key=lambda item: item[1]):
-        writer.write(connections[channel_id], stamp, data)
-    for key, value in (custom or {}).items():
-        writer.set_custom_data(key, value)
-    writer.close()
+    _write_salvage(found, staging, custom)
     damaged.rename(path / (damaged.name + ".damaged"))
     recovered = next(staging.glob("*.mcap"))
     recovered.rename(path / damaged.name)
@@ -528,7 +777,7 @@ def recover_bag(bag_path: str | Path, custom: Mapping[str, str] | None = None) -
     metadata = path / "metadata.yaml"
     metadata.write_text(metadata.read_text().replace(recovered.name, damaged.name))
     shutil.rmtree(staging, ignore_errors=True)
-    return path, len(kept)
+    return path, len(found.messages)
 
 
 def figure_series(bag_path: str | Path, stamps_ns: np.ndarray) -> dict[str, Any]:

@@ -2,12 +2,15 @@
 
 ``uvms run`` starts the node graph for a scenario and a case (uvms_bringup.runner) and leaves the
 bag, the logs and metrics.json; ``uvms analyse`` computes metrics and figures from bags
-(uvms_analysis.analyse); ``uvms replay`` is a placeholder until issue 5; ``uvms bench`` runs
+(uvms_analysis.analyse); ``uvms replay`` publishes a bag again with /clock (uvms_bringup.replay)
+or re-runs the planner and controller on it offline (uvms_analysis.offline); ``uvms bench`` runs
 every ``bench/bench_*.py`` script of a source checkout with the current interpreter. Started as
 ``uvms ...`` (pip), ``ros2 run uvms uvms ...`` (colcon) or ``python -m uvms_bringup.cli ...``.
 """
 
 import argparse
+import json
+import math
 import os
 import subprocess
 import sys
@@ -15,15 +18,9 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-NOT_IMPLEMENTED_EXIT_CODE = 2
 USAGE_EXIT_CODE = 2  # as argparse
 
 CASES = ("pse_c1", "wpse_c1", "proposed_c1", "proposed_c2", "all")
-
-# Sub-commands still waiting for their issue: name -> where the work is tracked.
-PENDING = {
-    "replay": "issue 5: bag analysis and replay",
-}
 
 # The bench/ folder of a source checkout (or editable install): next to the python packages.
 BENCH_DIR = Path(__file__).resolve().parent.parent / "bench"
@@ -41,6 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=(
             "examples:\n"
             "  uvms run --scenario paper_arc --case all --out out/arc\n"
+            "  uvms run --scenario paper_arc --case proposed_c1 --seeds 20 --jobs 2 --out out/mc\n"
             "  uvms analyse out/arc/proposed_c1/bag --out out/arc/proposed_c1\n"
             "  uvms bench"
         ),
@@ -56,8 +54,12 @@ def build_parser() -> argparse.ArgumentParser:
             "private ROS domain, run the scenario to its end, stop them, then compute "
             "<out>/<case>/metrics.json from the bag. <out>/<case>/ holds the bag folder, the "
             "nodes' logs and parameters.yaml. --case all runs the article's four cases and "
-            "writes <out>/comparison.json. Exit code 0 on success, 1 when a run failed (a node "
-            "died, a timeout, an unreadable bag), 130 after Ctrl-C."
+            "writes <out>/comparison.json. --seeds N runs one case over N seeded variations "
+            "of the scenario (current, payload, the controller's model +-10 %), --jobs at a "
+            "time: <out>/variations/ holds their scenario files, <out>/seed_<s>/ each run, "
+            "<out>/summary.json and summary.md the mean, std, worst, best and percentiles of "
+            "each metric, <out>/histograms.png their histograms. Exit code 0 on success, 1 "
+            "when a run failed (a node died, a timeout, an unreadable bag), 130 after Ctrl-C."
         ),
     )
     run.add_argument(
@@ -69,7 +71,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--case", required=True, choices=CASES, help="planner/controller case, or all four"
     )
     run.add_argument(
-        "--out", required=True, type=Path, help="output folder (one sub-folder per case)"
+        "--out",
+        required=True,
+        type=Path,
+        help="output folder (one sub-folder per case, or per seed with --seeds)",
     )
     run.add_argument(
         "--mode",
@@ -89,8 +94,22 @@ def build_parser() -> argparse.ArgumentParser:
         "--jobs",
         type=int,
         default=1,
+        metavar="J",
+        help="with --case all or --seeds: run J cases or seeds at a time, each on its own ROS "
+        "domain (default 1; 2 suits two cores in lockstep)",
+    )
+    run.add_argument(
+        "--seeds",
+        type=int,
         metavar="N",
-        help="with --case all: run N cases at a time (default 1; 2 suits two cores in lockstep)",
+        help="Monte Carlo: run the case (one, not all) over N >= 1 seeded variations of the "
+        "scenario and summarize them",
+    )
+    run.add_argument(
+        "--seed-base",
+        type=int,
+        metavar="S",
+        help="with --seeds: the first seed (default 0): seeds S .. S+N-1",
     )
 
     analyse = commands.add_parser(
@@ -109,14 +128,70 @@ def build_parser() -> argparse.ArgumentParser:
 
     replay = commands.add_parser(
         "replay",
-        help="replay a recorded MCAP bag on the ROS graph",
+        help="replay a bag on the ROS graph with /clock, or re-run planner and controller offline",
         description=(
-            "Publish the messages of a recorded bag again, with their recorded timing, so that "
-            "other tools can look at a past run. "
-            f"(Not implemented yet: {PENDING['replay']}.)"
+            "Live (default): publish the recorded messages again on their topics, with the\n"
+            "contract's QoS, and /clock at each recorded stamp (like `ros2 bag play --clock`;\n"
+            "the recorded /clock itself is not replayed), paced by the stamps and --rate, so\n"
+            "that a planner or controller with use_sim_time runs live against the recorded\n"
+            "state. On the ROS domain of the environment (ROS_DOMAIN_ID); Ctrl-C stops it.\n"
+            "\n"
+            "Offline (--offline, no ROS graph): rebuild the planner and controller cores from\n"
+            "the scenario and parameters stored in the bag, step them on the recorded odometry\n"
+            "and joint_states in stamp order (the controller on the recorded references), and\n"
+            "print per output (vehicle, joint and EE reference, wrench, joint effort) the steps\n"
+            "compared, the max absolute difference and the RMS against the recorded messages.\n"
+            "A lockstep bag of this code with its parameters gives 0 (round-off at most).\n"
+            "\n"
+            "Exit code 0 on success (also after Ctrl-C), 1 when the bag cannot be replayed\n"
+            "(missing, not a bag, a topic not in it), 2 on a usage error."
         ),
+        epilog=(
+            "examples:\n"
+            "  uvms replay out/arc/proposed_c1/bag --rate 5\n"
+            "  uvms replay out/arc/proposed_c1/bag --topics odometry joint_states --wait 10\n"
+            "  uvms replay out/arc/proposed_c1/bag --offline --out offline.json"
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    replay.add_argument("bag", nargs="?", type=Path, help="bag folder written by `uvms run`")
+    replay.add_argument("bag", type=Path, help="bag folder (`uvms run` writes <out>/<case>/bag)")
+    replay.add_argument(
+        "--rate",
+        type=float,
+        metavar="R",
+        help="live: speed factor, finite and > 0: R simulated seconds per wall second "
+        "(default 1.0)",
+    )
+    replay.add_argument(
+        "--topics",
+        nargs="+",
+        metavar="TOPIC",
+        help="live: replay only these contract topics, e.g. `odometry joint_states` so that a "
+        "live planner and controller answer (default: every contract topic in the bag)",
+    )
+    replay.add_argument(
+        "--wait",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="live: before the first message, wait up to S seconds of wall time for a "
+        "subscriber on every replayed topic and /clock (default 0: start at once)",
+    )
+    replay.add_argument(
+        "--offline",
+        action="store_true",
+        help="re-run the planner and controller cores on the recorded state and compare their "
+        "outputs with the recorded ones, without ROS",
+    )
+    replay.add_argument(
+        "--tolerance",
+        type=float,
+        metavar="TOL",
+        help="offline: the largest max |diff| counted as equal (default 1e-9, SI units)",
+    )
+    replay.add_argument(
+        "--out", type=Path, metavar="FILE", help="offline: also write the comparison as JSON"
+    )
 
     bench = commands.add_parser(
         "bench",
@@ -180,14 +255,34 @@ def run_bench(names: Sequence[str] = (), bench_dir: Path = BENCH_DIR) -> int:
 
 
 def run_graph(args: argparse.Namespace) -> int:
-    """`uvms run`: the runner for one case or all four; its exit code."""
+    """`uvms run`: the runner for one case or all four, or Monte Carlo seeds; its exit code."""
     from uvms_bringup.runner import EXIT_INTERRUPTED, run_cases
 
     cases = [case for case in CASES if case != "all"] if args.case == "all" else [args.case]
     if args.timeout is not None and args.timeout <= 0:
         print("uvms run: --timeout must be positive", file=sys.stderr)
         return USAGE_EXIT_CODE
+    if args.seeds is None and args.seed_base is not None:
+        print("uvms run: --seed-base needs --seeds", file=sys.stderr)
+        return USAGE_EXIT_CODE
+    if args.seeds is not None and (args.seeds < 1 or args.case == "all"):
+        problem = "at least 1" if args.seeds < 1 else "a single --case, not all"
+        print(f"uvms run: --seeds {args.seeds}: expected {problem}", file=sys.stderr)
+        return USAGE_EXIT_CODE
     try:
+        if args.seeds is not None:
+            from uvms_bringup.monte_carlo import run_monte_carlo
+
+            return run_monte_carlo(
+                args.scenario,
+                args.case,
+                args.seeds,
+                args.out,
+                seed_base=args.seed_base or 0,
+                mode=args.mode,
+                timeout_s=args.timeout,
+                jobs=max(1, args.jobs),
+            )
         return run_cases(
             args.scenario,
             cases,
@@ -201,6 +296,62 @@ def run_graph(args: argparse.Namespace) -> int:
         return EXIT_INTERRUPTED
 
 
+def run_replay(args: argparse.Namespace) -> int:
+    """`uvms replay`: live on the ROS graph, or --offline; its exit code."""
+    live_only = [f"--{n}" for n in ("rate", "topics") if getattr(args, n) is not None]
+    live_only += ["--wait"] if args.wait != 0.0 else []
+    offline_only = [f"--{n}" for n in ("tolerance", "out") if getattr(args, n) is not None]
+    if args.offline and live_only:
+        return _replay_usage(f"{', '.join(live_only)}: for the live replay, not with --offline")
+    if not args.offline and offline_only:
+        return _replay_usage(f"{', '.join(offline_only)}: only with --offline")
+    try:
+        if args.offline:
+            return _replay_offline(args)
+        rate = 1.0 if args.rate is None else args.rate
+        if not (math.isfinite(rate) and rate > 0):
+            return _replay_usage(f"--rate must be finite and > 0, got {rate:g}")
+        if not (math.isfinite(args.wait) and args.wait >= 0):
+            return _replay_usage(f"--wait must be finite and >= 0, got {args.wait:g}")
+        from uvms_bringup.replay import ReplayError, contract_topics, replay
+
+        try:
+            topics = contract_topics(args.topics) if args.topics else None
+        except ReplayError as error:
+            return _replay_usage(str(error))
+        return replay(args.bag, rate=rate, topics=topics, wait_s=args.wait)
+    except KeyboardInterrupt:  # before the ROS context took over the signals
+        return 0
+
+
+def _replay_usage(message: str) -> int:
+    print(f"uvms replay: {message}", file=sys.stderr)
+    return USAGE_EXIT_CODE
+
+
+def _replay_offline(args: argparse.Namespace) -> int:
+    from uvms_analysis.bag import BagError
+    from uvms_analysis.offline import DEFAULT_TOLERANCE, compare_offline
+
+    tolerance = DEFAULT_TOLERANCE if args.tolerance is None else args.tolerance
+    if not (math.isfinite(tolerance) and tolerance >= 0):
+        return _replay_usage(f"--tolerance must be finite and >= 0, got {tolerance:g}")
+    try:
+        report = compare_offline(args.bag, tolerance)
+    except BagError as error:
+        print(f"uvms replay: {error}", file=sys.stderr)
+        return 1
+    print(report.table())
+    if args.out is not None:
+        try:
+            args.out.parent.mkdir(parents=True, exist_ok=True)
+            args.out.write_text(json.dumps(report.as_dict(), indent=2) + "\n")
+        except OSError as error:
+            print(f"uvms replay: cannot write {args.out}: {error}", file=sys.stderr)
+            return 1
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Parse ``argv`` (default: the process arguments) and run the sub-command; return its code."""
     args = build_parser().parse_args(argv)
@@ -212,8 +363,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         from uvms_analysis.analyse import analyse
 
         return analyse(args.bags, args.out)
-    print(f"uvms {args.command}: not implemented yet ({PENDING[args.command]})", file=sys.stderr)
-    return NOT_IMPLEMENTED_EXIT_CODE
+    return run_replay(args)
 
 
 if __name__ == "__main__":

@@ -535,6 +535,14 @@ class _Run:
         with self._runner_log.open("a") as log:
             log.write(f"{time.monotonic() - self.started_wall:8.3f} s  {text}\n")
 
+    def recorded(self, topics: Sequence[str]) -> tuple[str, ...]:
+        """Those of ``topics`` the recorder records (its ``topics`` parameter; default: all).
+
+        The start-up waits only on these: a recorder given a subset (the reference bags) never
+        reports the others."""
+        chosen = self.overrides["recorder"].get("topics")
+        return tuple(topics) if chosen is None else tuple(t for t in topics if t in chosen)
+
     def start(self, role: str) -> NodeProcess:
         command = node_command(role, self.overrides[role])
         process = NodeProcess(role, command, self.logs / f"{role}.log", self.env)
@@ -667,7 +675,7 @@ class _Run:
         self.note(f"ROS domain {self.domain_id}, scenario {spec.scenario_path}, mode {spec.mode}")
         self.wait_until(
             lambda: monitor.recorder_reports(
-                "matched", PUBLISHES["planner"] + PUBLISHES["controller"]
+                "matched", self.recorded(PUBLISHES["planner"] + PUBLISHES["controller"])
             ),
             "waiting for the recorder to hear the planner and the controller",
             STARTUP_TIMEOUT_S,
@@ -683,8 +691,8 @@ class _Run:
         self.start("plant")
         self.wait_until(
             lambda: (
-                monitor.recorder_reports("matched", PUBLISHES["plant"])
-                and monitor.recorder_reports("received", BEFORE_FIRST_STEP)
+                monitor.recorder_reports("matched", self.recorded(PUBLISHES["plant"]))
+                and monitor.recorder_reports("received", self.recorded(BEFORE_FIRST_STEP))
             ),
             "waiting for the recorder to hear the plant and the planner",
             STARTUP_TIMEOUT_S,

@@ -15,10 +15,12 @@ and counted. Nothing with NaN is published.
 
 Watchdog (wall clock, so it fires even when /clock stops): when no complete state + reference set
 has come for ``input_timeout_s``, /diagnostics reports STALE with the reason (which input is
-old). In ``realtime`` mode the controller then publishes the failsafe, zero wrench and zero joint
-torque (the joints are not actively held), every control period, stamped with the node's clock
-(sim time with use_sim_time), and restarts the controller (integrators, filters) when the inputs
-come back. In ``lockstep`` mode the plant handles a missing answer, so the watchdog only reports.
+old). In ``realtime`` mode the controller then publishes the failsafe every control period,
+stamped with the node's clock (sim time with use_sim_time): zero wrench, and the joints held where
+they were when the failsafe began (uvms_controller.failsafe: PD on the last state received plus
+the nominal gravity and buoyancy torques, gains ``hold_kp``, ``hold_kd``); it restarts the
+controller (integrators, filters) when the inputs come back. In ``lockstep`` mode the plant
+handles a missing answer, so the watchdog only reports.
 
 A live change of a gain builds a new controller, which takes over (from rest) at the next step.
 """
@@ -27,7 +29,6 @@ from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -51,7 +52,6 @@ from msg_defs.parameters import (
     ParameterError,
     declare_node_parameters,
     load_scenario_parameter,
-    nested,
 )
 from msg_defs.topics import (
     CONTROLLER_INTERNALS,
@@ -64,20 +64,18 @@ from msg_defs.topics import (
     VEHICLE_REFERENCE,
     WRENCH_COMMAND,
 )
-from uvms_model.scenario import Scenario
+from uvms_model.state import UvmsState
 
-from .factory import controller_from_params
 from .interface import Controller, ControlOutput
-from .parameters import CORE_PARAMETERS, NODE_NAME, PARAMETERS
+from .parameters import (
+    NODE_NAME,
+    PARAMETERS,
+    controller_from_parameters,
+    joint_hold_from_parameters,
+)
 
 _NS = 1_000_000_000
 _LOCKSTEP_WATCH_PERIOD_S = 0.1
-
-
-def controller_from_parameters(scenario: Scenario, values: Mapping[str, Any]) -> Controller:
-    """The core controller of the node's parameter values (``controller`` picks c1 or c2)."""
-    gains = nested({name: values[name] for name in CORE_PARAMETERS})
-    return controller_from_params(scenario, values["controller"], gains)
 
 
 class ControllerNode(Node):
@@ -97,7 +95,8 @@ class ControllerNode(Node):
         self._pending: Controller | None = None
         self._joint_names = self._scenario.description.arm_joints
         self._realtime = p["mode"] == "realtime"
-        self._failsafe_tau = np.zeros(6 + len(self._joint_names))
+        self._hold = joint_hold_from_parameters(self._scenario, p.values)
+        self._latest_state: UvmsState | None = None  # the last valid state, for the failsafe
 
         self._last_key: int | None = None
         self._last_answer: tuple[Any, ...] = ()
@@ -159,6 +158,7 @@ class ControllerNode(Node):
                 self._reject(error)
                 return
             self._last_state = time.monotonic()
+            self._latest_state = state
             step = self._step.add(0, key, state)
             if step is not None:
                 self._on_step(key, pair[0].header.stamp, step[0], step[1])
@@ -199,6 +199,7 @@ class ControllerNode(Node):
             self._inputs_stale = False
             if self._realtime:
                 self._controller.reset()
+                self._hold.release()
                 self.get_logger().info("inputs are back: controller restarted")
             self._health.set_condition(diag.Level.OK, "running")
         output = self._controller.update(state, reference)
@@ -259,13 +260,16 @@ class ControllerNode(Node):
             self._inputs_stale = True
             reason = self._stale_reason(now, timeout)
             if self._realtime:
-                reason += ": failsafe (zero wrench, zero joint torque)"
+                reason += ": failsafe (zero wrench, joints held)"
                 self.get_logger().warning(reason)
+                if self._latest_state is not None:
+                    self._hold.hold(self._latest_state)
             self._health.set_condition(diag.Level.STALE, reason)
         if self._realtime:
             self._failsafe_periods += 1
             stamp = self.get_clock().now().to_msg()
-            wrench, effort = tau_to_messages(self._failsafe_tau, self._joint_names, stamp)
+            tau = self._hold.tau(self._latest_state)
+            wrench, effort = tau_to_messages(tau, self._joint_names, stamp)
             self._wrench_pub.publish(wrench)
             self._effort_pub.publish(effort)
 

@@ -1,11 +1,17 @@
 """The ROS parameters of the controller node: meaning, unit, range (defaults:
 config/params/controller.yaml; MATH.md 3 and 6.3 for the gains)."""
 
-from typing import Final
+from collections.abc import Mapping
+from typing import Any, Final
 
-from msg_defs.parameters import ParameterSpec
+import numpy as np
 
-from .factory import CONTROLLERS
+from msg_defs.parameters import ParameterSpec, nested
+from uvms_model.scenario import Scenario
+
+from .factory import CONTROLLERS, controller_from_params
+from .failsafe import JointHold
+from .interface import Controller
 
 NODE_NAME: Final = "uvms_controller"
 MODES: Final = ("lockstep", "realtime")
@@ -32,6 +38,14 @@ SHELL_PARAMETERS: Final = {
     ),
     "diagnostics_period_s": ParameterSpec(
         "wall-time period [s] of the /diagnostics report", positive=True, read_only=True
+    ),
+    "hold_kp": ParameterSpec(
+        "realtime failsafe: joint position gain K_p [N m/rad] (n,) holding the arm where it was "
+        "when the inputs went stale (uvms_controller.failsafe)",
+        minimum=0.0,
+    ),
+    "hold_kd": ParameterSpec(
+        "realtime failsafe: joint damping gain K_d [N m s/rad] (n,) of the hold", minimum=0.0
     ),
     "controller": ParameterSpec(
         "c1: task-space outer-loop SMC; c2: classic joint-space SMC",
@@ -80,3 +94,19 @@ CORE_PARAMETERS: Final = {
 """The gains and limits controller_from_params reads (nested back into c1/c2 maps)."""
 
 PARAMETERS: Final = {**SHELL_PARAMETERS, **CORE_PARAMETERS}
+
+
+def controller_from_parameters(scenario: Scenario, values: Mapping[str, Any]) -> Controller:
+    """The core controller of the node's parameter values (``controller`` picks c1 or c2)."""
+    gains = nested({name: values[name] for name in CORE_PARAMETERS})
+    return controller_from_params(scenario, values["controller"], gains)
+
+
+def joint_hold_from_parameters(scenario: Scenario, values: Mapping[str, Any]) -> JointHold:
+    """The watchdog's failsafe (zero wrench, joints held) on the scenario's nominal model."""
+    return JointHold(
+        scenario.nominal_description(),
+        np.asarray(values["hold_kp"], dtype=float),
+        np.asarray(values["hold_kd"], dtype=float),
+        np.asarray(values["effort_limit"], dtype=float),
+    )

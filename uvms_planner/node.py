@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Mapping
 from typing import Any
 
 import rclpy
@@ -54,19 +53,11 @@ from msg_defs.topics import (
     PLANNER_INTERNALS,
     VEHICLE_REFERENCE,
 )
-from uvms_model.scenario import Scenario
 
-from .parameters import CORE_PARAMETERS, NODE_NAME, PARAMETERS
+from .parameters import NODE_NAME, PARAMETERS, planner_from_parameters
 from .priority import TaskPriorityPlanner
 
 _NS = 1_000_000_000
-
-
-def planner_from_parameters(scenario: Scenario, values: Mapping[str, Any]) -> TaskPriorityPlanner:
-    """The core planner of the node's parameter values (the PlannerConfig ones)."""
-    return TaskPriorityPlanner.from_scenario(
-        scenario, {name: values[name] for name in CORE_PARAMETERS}
-    )
 
 
 class PlannerNode(Node):

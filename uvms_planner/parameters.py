@@ -1,11 +1,13 @@
 """The ROS parameters of the planner node: meaning, unit, range (defaults:
 config/params/planner.yaml; MATH.md 4-6 for the planner's own)."""
 
-from typing import Final
+from collections.abc import Mapping
+from typing import Any, Final
 
 from msg_defs.parameters import ParameterSpec
+from uvms_model.scenario import Scenario
 
-from .priority import FEEDBACKS, METHODS
+from .priority import FEEDBACKS, METHODS, TaskPriorityPlanner
 
 NODE_NAME: Final = "uvms_planner"
 
@@ -88,3 +90,10 @@ CORE_PARAMETERS: Final = {
 """PlannerConfig's parameters (the ``uvms_planner`` block of planner.yaml)."""
 
 PARAMETERS: Final = {**SHELL_PARAMETERS, **CORE_PARAMETERS}
+
+
+def planner_from_parameters(scenario: Scenario, values: Mapping[str, Any]) -> TaskPriorityPlanner:
+    """The core planner of the node's parameter values (the PlannerConfig ones)."""
+    return TaskPriorityPlanner.from_scenario(
+        scenario, {name: values[name] for name in CORE_PARAMETERS}
+    )

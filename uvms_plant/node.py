@@ -26,18 +26,23 @@ reports "finished" with the step count on /diagnostics (msg_defs.diagnostics). W
 ``exit_on_finish`` main() then waits for the subscribers' acknowledgements and exits 0 (1 after an
 abort).
 
-Real time (``mode: realtime``): a wall-clock timer ticks every plant step, integrates one plant
-step with the latest command pair (zero-order hold) and publishes /clock; every control period it
-publishes the state and the ground truth. A command pair older than ``command_timeout_s`` (or none
-yet) is replaced by the failsafe, and /diagnostics reports STALE.
+Real time (``mode: realtime``): a thread of its own ticks every plant step on absolute
+wall-clock deadlines (uvms_plant.pacing; ``realtime_priority`` > 0 asks for SCHED_FIFO): every
+control period it first publishes the state and the ground truth of t_k, then each tick
+publishes /clock and integrates one plant step with the latest command pair (zero-order hold).
+A command pair older than ``command_timeout_s`` (or none yet) is replaced by the failsafe, and
+/diagnostics reports STALE; it also reports the tick period jitter (p99 of |period − plant
+step| over the last 6000 ticks) and the overruns (ticks skipped because one ran past the next).
 
-One single-threaded executor runs every callback; nothing blocks in a callback, so lockstep cannot
-deadlock.
+One single-threaded executor runs every callback (the stepping thread only publishes and reads
+the latest command); nothing blocks in a callback, so lockstep cannot deadlock.
 """
 
 from __future__ import annotations
 
+import os
 import sys
+import threading
 import time
 from typing import Any
 
@@ -80,6 +85,7 @@ from msg_defs.topics import (
     WRENCH_COMMAND,
 )
 
+from .pacing import Pacer
 from .parameters import NODE_NAME, PARAMETERS
 from .simulator import PlantSimulator
 
@@ -159,9 +165,16 @@ class PlantNode(Node):
             self._tau_hold = self._failsafe
             self._command_time: float | None = None
             self._thrust = np.zeros(len(self._thruster_names))
-            self._publish_ground_truth(self._publish_state(0))
-            self.create_timer(scenario.plant_step_s, self._tick_realtime, clock=steady)
+            # The plant steps in its own thread on absolute deadlines (uvms_plant.pacing): an
+            # executor timer fires late whenever a callback runs, and every delay shifts it.
+            self._pacer = Pacer(scenario.plant_step_s, self._tick_realtime)
             self._health.set_condition(diag.Level.STALE, "no commands yet: failsafe")
+            self._finished_signal = self.create_guard_condition(self._finish)
+            self._stop_pacing = threading.Event()
+            self._pacing = threading.Thread(
+                target=self._run_pacer, name="uvms_plant_realtime", daemon=True
+            )
+            self._pacing.start()
             self.get_logger().info(
                 f"realtime: {duration} s of '{scenario.name}' at a plant step of "
                 f"{scenario.plant_step_s} s"
@@ -295,10 +308,41 @@ class PlantNode(Node):
 
     # --- real time -------------------------------------------------------------------------------
 
-    def _tick_realtime(self) -> None:
-        """One plant step with the latest command (or the failsafe when it is too old)."""
-        if self._finished:
-            return
+    def _run_pacer(self) -> None:
+        """The real-time stepping thread: the pacer's loop, at a real-time priority if asked."""
+        priority = self._params["realtime_priority"]
+        if priority:
+            try:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+            except (OSError, AttributeError) as error:
+                self.get_logger().warning(
+                    f"realtime_priority {priority}: SCHED_FIFO refused ({error}); "
+                    "stepping at normal priority"
+                )
+        self._pacer.run(self._stop_pacing)
+
+    def _tick_realtime(self) -> bool:
+        """One plant tick (pacer thread): at a control instant publish the state of t_k, then
+        integrate one plant step with the latest command (or the failsafe when it is too old).
+
+        Publishing first keeps the state's wall-clock instant on the deadline: the integration
+        that produces the next state runs after it, with the command held over that step (a
+        command that arrives mid-step acts from the next plant step on). Returns False at the
+        end of the run, after asking the executor to finish (a guard condition).
+        """
+        t_ns = self._substeps * self._plant_step_ns
+        if self._substeps % self._per_control:
+            self._clock_pub.publish(clock_msg(nanoseconds_to_stamp(t_ns)))
+        else:
+            self._k = self._substeps // self._per_control
+            stamp = self._publish_state(t_ns)
+            self._thrusters_pub.publish(
+                thrusters_to_msg(self._thrust, self._thruster_names, stamp)
+            )
+            self._publish_ground_truth(stamp)
+            if self._k >= self._steps_total:
+                self._finished_signal.trigger()
+                return False
         age = None if self._command_time is None else time.monotonic() - self._command_time
         stale = age is None or age > self._params["command_timeout_s"]
         if stale != self._stale:
@@ -317,20 +361,13 @@ class PlantNode(Node):
         self._tau_q_applied = applied.tau[6:]
         self._thrust = applied.thrust
         self._substeps += 1
-        t_ns = self._substeps * self._plant_step_ns
-        if self._substeps % self._per_control:
-            self._clock_pub.publish(clock_msg(nanoseconds_to_stamp(t_ns)))
-            return
-        self._k = self._substeps // self._per_control
-        stamp = self._publish_state(t_ns)
-        self._thrusters_pub.publish(thrusters_to_msg(self._thrust, self._thruster_names, stamp))
-        self._publish_ground_truth(stamp)
-        if self._k >= self._steps_total:
-            self._finish()
+        return True
 
     # --- end of the run --------------------------------------------------------------------------
 
     def _finish(self) -> None:
+        if self._finished:
+            return
         self._finished = True
         self._health.set_condition(diag.Level.OK, diag.FINISHED, report=True)
         wall = time.monotonic() - self._run_start
@@ -347,6 +384,13 @@ class PlantNode(Node):
         self._health.set_condition(diag.Level.ERROR, message, report=True)
         self.get_logger().error(message)
         self.done.set_result(ABORTED_EXIT_CODE)
+
+    def destroy_node(self) -> None:
+        """Stop the real-time stepping thread (if any) before the publishers go."""
+        if not self._lockstep:
+            self._stop_pacing.set()
+            self._pacing.join(timeout=1.0)
+        super().destroy_node()
 
     def flush(self) -> None:
         """Wait (2 s of wall time at most) until the subscribers acknowledged every message."""
@@ -379,6 +423,10 @@ class PlantNode(Node):
         if not self._lockstep:
             values[diag.FAILSAFE] = self._stale
             values[diag.FAILSAFE_COUNT] = self._failsafe_ticks
+            jitter = self._pacer.jitter_s()
+            if jitter is not None:
+                values[diag.STEP_JITTER_P99] = jitter
+            values[diag.STEP_OVERRUNS] = self._pacer.overruns
         if self._last_rejection:
             values[diag.LAST_REJECTION] = self._last_rejection
         return values

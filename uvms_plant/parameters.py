@@ -50,6 +50,15 @@ PARAMETERS: Final = {
         "(zero wrench, zero joint torque)",
         positive=True,
     ),
+    "realtime_priority": ParameterSpec(
+        "realtime: SCHED_FIFO priority (1-99) of the plant's stepping thread, for a steady loop "
+        "on a loaded machine (as ros2_control's controller manager does); 0 keeps normal "
+        "scheduling. Needs CAP_SYS_NICE or an rtprio limit, else one warning and normal "
+        "scheduling",
+        minimum=0,
+        maximum=99,
+        read_only=True,
+    ),
     "exit_on_finish": ParameterSpec(
         "exit with code 0 once the end of the run is reported on /diagnostics ('finished')"
     ),

@@ -10,6 +10,8 @@ uvms_controller:
     mode: lockstep             # lockstep | realtime: the input watchdog's failsafe is real time only
     input_timeout_s: 0.25      # wall time without a complete state + reference set -> failsafe [s]
     diagnostics_period_s: 1.0  # /diagnostics period [s] (read-only)
+    hold_kp: [100.0, 100.0, 100.0]  # realtime failsafe: joints held, PD gain [N m/rad]
+    hold_kd: [6.0, 6.0, 6.0]        # realtime failsafe: joints held, damping [N m s/rad]
     controller: c1
     c1:
       k_p: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]

@@ -12,5 +12,6 @@ uvms_plant:
     republish_period_s: 0.2    # lockstep: re-publication period of the initial state (read-only)
     max_missed_steps: 10       # lockstep: stop the run (ERROR, exit 1) after this many; 0: never
     command_timeout_s: 0.25    # real time: a command older than this is replaced by the failsafe
+    realtime_priority: 50      # real time: SCHED_FIFO priority of the stepping thread (read-only)
     exit_on_finish: true       # exit (code 0) once the end of the run is reported on /diagnostics
     diagnostics_period_s: 1.0  # /diagnostics period (read-only)

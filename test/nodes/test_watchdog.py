@@ -1,8 +1,9 @@
 """Real time: the controller's input watchdog and the plant's command timeout.
 
-When the references stop, the controller publishes the failsafe (zero wrench, zero joint torque)
-and reports it on /diagnostics; when they come back it controls again and reports OK. The plant
-in real time integrates with the failsafe while no fresh command pair is there.
+When the references stop, the controller publishes the failsafe (zero wrench, the joints held by
+uvms_controller.failsafe on the last state) and reports it on /diagnostics; when they come back it
+controls again and reports OK. The plant in real time integrates with the failsafe while no fresh
+command pair is there.
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ from msg_defs.topics import (
     WRENCH_COMMAND,
 )
 from uvms_controller.node import ControllerNode
+from uvms_controller.parameters import joint_hold_from_parameters
+from uvms_model.paths import ros_parameters
 from uvms_model.scenario import load_scenario, scenario_path
 from uvms_planner.priority import TaskPriorityPlanner
 from uvms_plant.node import PlantNode
@@ -111,7 +114,12 @@ def test_controller_publishes_the_failsafe_without_references_and_recovers(ros: 
     stopped = time.monotonic()
     ros.spin_until(lambda: len(failsafes()) >= earlier + 3, 5.0, "the failsafe")
     assert time.monotonic() - stopped >= 0.15
-    assert all(np.all(tau == 0) for tau in failsafes())
+    # the bridge's state stays the initial one: the hold torque is the one that holds it there
+    hold = joint_hold_from_parameters(SCENARIO, ros_parameters("uvms_controller"))
+    expected = hold.tau(SCENARIO.initial_state)
+    assert np.any(expected[6:] != 0) and np.all(expected[:6] == 0)
+    for tau in failsafes()[earlier:]:
+        np.testing.assert_allclose(tau, expected, atol=1e-9)
     status = listener.last_status("uvms_controller")
     assert diag.status_level(status) == diag.Level.STALE
     assert "no references" in status.message and "failsafe" in status.message

@@ -47,12 +47,11 @@ def test_each_subcommand_has_its_own_help(subcommand: str) -> None:
     assert exit_info.value.code == 0
 
 
-@pytest.mark.parametrize("subcommand", ["replay"])
-def test_pending_subcommand_says_not_implemented_and_exits_2(
-    subcommand: str, capsys: pytest.CaptureFixture[str]
-) -> None:
-    assert cli.main([subcommand]) == 2
-    assert "not implemented yet (issue" in capsys.readouterr().err
+def test_replay_without_a_bag_is_a_usage_error(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(["replay"])
+    assert exit_info.value.code == cli.USAGE_EXIT_CODE
+    assert "bag" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("executable", ["uvms_plant", "uvms_planner", "uvms_controller"])
