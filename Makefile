@@ -6,6 +6,7 @@
 #   make format   apply ruff's safe fixes and formatting
 #   make bench    run every bench/bench_*.py script
 #   make demo     run the demo into out/demo
+#   make reference-bags  record bags/ again: the four cases of paper_arc, expected metrics
 #   make clean    remove build products (keeps .venv/); `make distclean` removes .venv/ too
 
 PYTHON ?= python3
@@ -60,6 +61,10 @@ bench: setup
 
 demo: setup
 	$(VENV_PYTHON) -m uvms_bringup.demo --out out/demo
+
+# The reference bags of bags/ (see bags/README.md); a few minutes of two cores.
+reference-bags: setup
+	$(VENV_PYTHON) scripts/record_reference_bags.py
 
 clean:
 	rm -rf build install log out .pytest_cache .ruff_cache *.egg-info
