@@ -10,7 +10,9 @@ lockstep stamp every message of a step carries:
 * planner: every stamp with both ``odometry`` and ``joint_states`` (msg_defs.convert, as the node
   reads them); its time is t_k - t_0 [s] from the first such stamp, which also resets its
   integrated reference, as in uvms_planner/node.py;
-* controller: every stamp with the state and the three recorded planner references, the inputs it
+* controller: every stamp with the state and the three recorded planner references (where the
+  bag lacks some of them, e.g. bags/, the re-run planner's references instead, with a warning),
+  the inputs it
   had in the graph (so a planner difference does not leak into the controller's); without the
   references of a stamp it did not step there in the graph, and it does not step here either.
 
@@ -133,14 +135,22 @@ class OfflineReport:
             f"{'output':<28}{'steps':>7}{'max |diff|':>13}{'RMS':>12}{'worst t [s]':>13}",
         ]
         for name, d in self.outputs.items():
+            if not d.steps:
+                lines.append(f"{name:<28}{0:>7}{'-':>13}{'-':>12}{'-':>13}")
+                continue
             exact = d.worst_stamp_ns is None or d.max_abs == 0
             worst = "-" if exact else f"{d.worst_stamp_ns / _NS:.3f}"
             lines.append(
                 f"{name:<28}{d.steps:>7}{d.max_abs:>13.3e}{d.rms:>12.3e}{worst:>13}"
                 + (f"  ({d.recorded_only} not answered)" if d.recorded_only else "")
             )
-        verdict = "all within" if self.within_tolerance() else "NOT all within"
-        lines.append(f"{verdict} the tolerance {self.tolerance:g} (max |diff|, SI units)")
+        if not any(d.steps for d in self.outputs.values()):
+            lines.append(
+                "nothing compared: the bag holds none of the outputs at the re-run stamps"
+            )
+        else:
+            verdict = "all within" if self.within_tolerance() else "NOT all within"
+            lines.append(f"{verdict} the tolerance {self.tolerance:g} (max |diff|, SI units)")
         lines += [f"warning: {warning}" for warning in self.warnings]
         return "\n".join(lines)
 
@@ -219,7 +229,7 @@ def _compare(
     rows: dict[str, list[tuple[int, np.ndarray]]] = {name: [] for name in OUTPUTS}
     unanswered = dict.fromkeys(OUTPUTS, 0)
     t0 = stamps[0]
-    planner_steps = controller_steps = 0
+    planner_steps = controller_steps = fed_offline = 0
     for k, key in enumerate(stamps):
         time_msg = convert.nanoseconds_to_stamp(key)
         state = convert.state_from_messages(
@@ -234,31 +244,50 @@ def _compare(
         except (convert.MessageError, ArithmeticError, ValueError):
             offline_reference = None  # the node publishes nothing for it
         planner_steps += 1
-        if None not in recorded_reference:
-            recorded = _reference_rows(recorded_reference, names)
-            if offline_reference is None:
-                for topic in PLANNER_OUTPUTS:
-                    unanswered[topic] += 1
-            else:
-                offline = _reference_rows(offline_reference, names)
-                for topic in PLANNER_OUTPUTS:
-                    rows[topic].append((key, offline[topic] - recorded[topic]))
-            # The controller steps where it had state and references in the graph.
-            reference = convert.reference_from_messages(*recorded_reference, names)
-            output = controller.update(state, reference)
-            controller_steps += 1
-            offline_tau = convert.tau_from_messages(
-                *convert.tau_to_messages(output.tau, names, time_msg), names
+        present = [t for t, m in zip(PLANNER_OUTPUTS, recorded_reference, strict=True) if m]
+        if offline_reference is None:
+            for topic in present:
+                unanswered[topic] += 1
+            if len(present) < len(PLANNER_OUTPUTS):
+                continue  # no reference for the controller at this stamp
+        else:
+            # Each recorded reference against its re-run twin (the others fill the triple that
+            # msg_defs reads together; only the recorded topics are compared).
+            mixed = [m or o for m, o in zip(recorded_reference, offline_reference, strict=True)]
+            recorded, offline = (
+                _reference_rows(mixed, names),
+                _reference_rows(offline_reference, names),
             )
-            recorded_commands = [by[topic].get(key) for topic in CONTROLLER_OUTPUTS]
-            if None not in recorded_commands:
-                difference = offline_tau - convert.tau_from_messages(*recorded_commands, names)
-                rows[WRENCH_COMMAND.name].append((key, difference[:6]))
-                rows[JOINT_EFFORT_COMMAND.name].append((key, difference[6:]))
+            for topic in present:
+                rows[topic].append((key, offline[topic] - recorded[topic]))
+        # The controller steps where it had state and references in the graph: on the recorded
+        # references where the bag has all three, else on the re-run planner's.
+        if len(present) == len(PLANNER_OUTPUTS):
+            reference = convert.reference_from_messages(*recorded_reference, names)
+        else:  # through the messages, as the node would have received them
+            reference = convert.reference_from_messages(*mixed, names)
+            fed_offline += 1
+        output = controller.update(state, reference)
+        controller_steps += 1
+        offline_tau = convert.tau_from_messages(
+            *convert.tau_to_messages(output.tau, names, time_msg), names
+        )
+        recorded_commands = [by[topic].get(key) for topic in CONTROLLER_OUTPUTS]
+        if None not in recorded_commands:
+            difference = offline_tau - convert.tau_from_messages(*recorded_commands, names)
+            rows[WRENCH_COMMAND.name].append((key, difference[:6]))
+            rows[JOINT_EFFORT_COMMAND.name].append((key, difference[6:]))
     outputs = {name: _difference(name, rows[name], unanswered[name]) for name in OUTPUTS}
+    if fed_offline:
+        lacking = [t for t in PLANNER_OUTPUTS if not by[t]] or ["some planner references"]
+        warnings.append(
+            f"the bag lacks {', '.join(lacking)}: at {fed_offline} stamps the controller was "
+            "fed the re-run planner's references (its differences then include the planner's)"
+        )
     for name, difference in outputs.items():
         if difference.steps == 0:
-            warnings.append(f"no {name} messages recorded at the re-run stamps: not compared")
+            reason = "not in the bag" if not by[name] else "none at the re-run stamps"
+            warnings.append(f"{name}: {reason}, not compared")
     return OfflineReport(
         bag=path,
         scenario=scenario.name,

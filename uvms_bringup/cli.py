@@ -19,6 +19,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 USAGE_EXIT_CODE = 2  # as argparse
+OFFLINE_DIFFERS_EXIT_CODE = 3  # replay --offline: outputs differ beyond the tolerance, or none
 
 CASES = ("pse_c1", "wpse_c1", "proposed_c1", "proposed_c2", "all")
 
@@ -138,13 +139,16 @@ def build_parser() -> argparse.ArgumentParser:
             "\n"
             "Offline (--offline, no ROS graph): rebuild the planner and controller cores from\n"
             "the scenario and parameters stored in the bag, step them on the recorded odometry\n"
-            "and joint_states in stamp order (the controller on the recorded references), and\n"
-            "print per output (vehicle, joint and EE reference, wrench, joint effort) the steps\n"
-            "compared, the max absolute difference and the RMS against the recorded messages.\n"
-            "A lockstep bag of this code with its parameters gives 0 (round-off at most).\n"
+            "and joint_states in stamp order (the controller on the recorded references, or on\n"
+            "the re-run planner's where the bag lacks them), and print per output (vehicle,\n"
+            "joint and EE reference, wrench, joint effort) the steps compared, the max absolute\n"
+            "difference and the RMS against the recorded messages. A lockstep bag of this code\n"
+            "with its parameters gives 0 (round-off at most).\n"
             "\n"
-            "Exit code 0 on success (also after Ctrl-C), 1 when the bag cannot be replayed\n"
-            "(missing, not a bag, a topic not in it), 2 on a usage error."
+            "Exit code 0 on success (also after Ctrl-C; offline: every compared output within\n"
+            "--tolerance), 1 when the bag cannot be replayed (missing, not a bag, a topic not in\n"
+            "it), 2 on a usage error, 3 offline when an output differs beyond the tolerance or\n"
+            "none could be compared."
         ),
         epilog=(
             "examples:\n"
@@ -349,7 +353,7 @@ def _replay_offline(args: argparse.Namespace) -> int:
         except OSError as error:
             print(f"uvms replay: cannot write {args.out}: {error}", file=sys.stderr)
             return 1
-    return 0
+    return 0 if report.within_tolerance() else OFFLINE_DIFFERS_EXIT_CODE
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -31,6 +31,7 @@ TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 DURATION_S = 2.0
 CASE = "proposed_c1"
 STEPS = 201  # 2 s at 100 Hz, t_0 .. t_200
+REFERENCE_BAGS = REPO / "bags"
 
 pytestmark = pytest.mark.graph  # the bag comes from a run of the graph
 
@@ -146,6 +147,7 @@ def test_one_doctored_wrench_is_found_at_its_stamp_with_its_size(
         if name != "controller/wrench":
             assert report.outputs[name].max_abs <= DEFAULT_TOLERANCE, name
     assert not report.within_tolerance()
+    assert cli.main(["replay", str(doctored), "--offline"]) == cli.OFFLINE_DIFFERS_EXIT_CODE
 
 
 def test_a_changed_planner_gain_in_the_bag_shows_in_the_planner_references_only(
@@ -204,3 +206,20 @@ def test_uvms_replay_offline_prints_the_table_and_writes_the_json(
     assert {name: d["steps"] for name, d in data["outputs"].items()} == dict.fromkeys(
         OUTPUTS, STEPS
     )
+
+
+def test_a_reference_bag_without_vehicle_and_joint_references_is_compared_where_it_can_be() -> (
+    None
+):
+    # bags/ records the EE reference and the commands, not the vehicle and joint references:
+    # the controller is then fed the re-run planner's references, through their messages
+    report = compare_offline(REFERENCE_BAGS / "proposed_c1")
+
+    assert report.outputs["planner/vehicle_reference"].steps == 0
+    assert report.outputs["planner/joint_reference"].steps == 0
+    for name in ("planner/ee_reference", "controller/wrench", "controller/joint_effort"):
+        assert report.outputs[name].steps == 3001, name
+        assert report.outputs[name].max_abs <= DEFAULT_TOLERANCE, name
+    assert report.within_tolerance()
+    assert any("fed the re-run planner's references" in w for w in report.warnings)
+    assert any(w.startswith("planner/vehicle_reference: not in the bag") for w in report.warnings)
