@@ -21,11 +21,11 @@ from .topics import Topic
 
 
 def publisher(node: Node, topic: Topic) -> Publisher:
-    """A publisher of ``topic`` on ``node``."""
+    """A publisher of ``topic`` on ``node`` (with the deep history of Topic.publisher_qos)."""
     return node.create_publisher(
         topic.msg_type,
         topic.name,
-        topic.qos,
+        topic.publisher_qos,
         event_callbacks=PublisherEventCallbacks(use_default_callbacks=False),
     )
 

@@ -47,6 +47,13 @@ BODY_FRAME: Final = "base_link_fsd"
 # Keep-last depth of the state, reference, command and internals topics.
 STREAM_DEPTH: Final = 10
 
+# Keep-last depth of every publisher's history (Topic.publisher_qos). A reliable writer forgets a
+# sample that a slow reader has not acknowledged yet once `depth` newer ones are written: with the
+# stream depth of 10 a recorder starved of CPU for some 100 ms (two runs at a time on 2 cores)
+# lost 5 to 19 whole steps of every topic. Readers keep the contract's depth: a late controller
+# wants the newest state, not a backlog (the recorder reads with its own, deeper, queue).
+PUBLISHER_DEPTH: Final = 1000
+
 
 @dataclass(frozen=True)
 class Topic:
@@ -66,6 +73,16 @@ class Topic:
     description: str
     rate_hint: str
     child_frame_id: str | None = None
+
+    @property
+    def publisher_qos(self) -> QoSProfile:
+        """The profile of a publisher: ``qos`` with a PUBLISHER_DEPTH-deep history."""
+        return QoSProfile(
+            history=self.qos.history,
+            depth=max(self.qos.depth, PUBLISHER_DEPTH),
+            reliability=self.qos.reliability,
+            durability=self.qos.durability,
+        )
 
 
 def _stream_qos() -> QoSProfile:

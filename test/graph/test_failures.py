@@ -151,3 +151,41 @@ def test_an_unknown_scenario_is_a_one_line_error(tmp_path, graph_tools):
     assert result.returncode == 1
     assert "no_such_scenario" in result.stderr and "Traceback" not in result.stderr
     assert not any(tmp_path.iterdir())
+
+
+def test_a_recorder_paused_mid_run_still_records_every_step(tmp_path, graph_tools):
+    """The publishers keep PUBLISHER_DEPTH samples for a reader that has not acknowledged them:
+    a recorder starved of CPU (SIGSTOP for 0.4 s, some 60 lockstep steps) catches up, and the
+    bag holds every step of every topic."""
+    scenario = graph_tools.short_scenario(tmp_path / "scenarios", duration_s=4.0)
+    out = tmp_path / "out"
+    run = graph_tools.start_run(
+        "--scenario", str(scenario), "--case", "proposed_c1", "--out", str(out)
+    )
+    probe = None
+    try:
+        domain, run_dir = _started(graph_tools, out, run)
+        probe = graph_tools.Probe(domain)
+        graph_tools.wait_for(lambda: probe.sim_time >= 1.0, 60, "t >= 1 s")
+        recorder = graph_tools.node_pid(run_dir, "recorder")
+        os.kill(recorder, signal.SIGSTOP)
+        paused_at = probe.sim_time
+        try:
+            graph_tools.wait_for(lambda: probe.sim_time >= paused_at + 0.4, 30, "0.4 s paused")
+        finally:
+            os.kill(recorder, signal.SIGCONT)
+        skipped = probe.sim_time - paused_at
+        _, stderr = run.communicate(timeout=120)
+    finally:
+        if probe is not None:
+            probe.close()
+        graph_tools.stop_process(run)
+    assert run.returncode == 0, stderr
+    assert skipped >= 0.4  # the graph went on while the recorder was stopped
+    with Reader(run_dir / "bag") as reader:
+        stamps = {c.topic: set() for c in reader.connections}
+        for connection, timestamp, _ in reader.messages():
+            stamps[connection.topic].add(timestamp)
+    every_step = {round(k * 1e7) for k in range(401)}  # t_0 .. t_400, 4 s at 100 Hz
+    for topic in ("/odometry", "/joint_states", "/planner/ee_reference", "/controller/wrench"):
+        assert stamps[topic] >= every_step, (topic, sorted(every_step - stamps[topic])[:5])

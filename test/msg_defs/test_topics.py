@@ -12,6 +12,7 @@ from msg_defs.topics import (
     BRIDGE_PUBLISHES,
     BRIDGE_SUBSCRIBES,
     BRIDGE_TOPICS,
+    PUBLISHER_DEPTH,
     SIM_ONLY,
     TOPICS,
     WORLD_FRAME,
@@ -142,3 +143,15 @@ def test_module_constants_are_the_registry_entries():
     constants = [v for v in vars(topics).values() if isinstance(v, topics.Topic)]
     assert sorted(t.name for t in constants) == sorted(TOPICS)
     assert all(TOPICS[t.name] is t for t in constants)
+
+
+def test_publishers_keep_a_deep_history_and_the_contract_policies() -> None:
+    for topic in TOPICS.values():
+        offered = topic.publisher_qos
+        assert offered.depth >= PUBLISHER_DEPTH
+        assert (offered.reliability, offered.durability, offered.history) == (
+            topic.qos.reliability,
+            topic.qos.durability,
+            topic.qos.history,
+        )
+        assert topic.qos.depth <= 10  # readers keep the shallow contract depth
