@@ -29,7 +29,7 @@ export ROS_LOG_DIR := $(CURDIR)/build/ros_log
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export MPLBACKEND := Agg
 
-.PHONY: setup test lint format bench demo clean distclean
+.PHONY: setup test lint format bench demo reference-bags clean distclean
 
 setup: $(SETUP_STAMP)
 

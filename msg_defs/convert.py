@@ -39,6 +39,7 @@ whose text is ``"<topic>: <field>: <problem>"``. Read quaternions are normalised
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from typing import Final
@@ -83,8 +84,6 @@ _XYZ: Final = ("x", "y", "z")
 _INTEGER: Final = (int, np.integer)
 _REAL: Final = (int, float, np.integer, np.floating)
 _XYZW: Final = ("x", "y", "z", "w")
-_VALID_NAMES: set[tuple[str, ...]] = set()  # name tuples already checked by _names
-_VALID_NAMES_MAX: Final = 64  # a bound, should a caller pass ever-new names
 
 
 class MessageError(ValueError):
@@ -358,12 +357,9 @@ def _finite(
         raise MessageError(topic, field, f"expected {expected}, got shape {values.shape}")
     if np.isfinite(values).all():  # the per-step case: one reduction, no index search
         return values
-    bad = np.flatnonzero(~np.isfinite(values))
-    if bad.size:
-        i = int(bad[0])
-        where = labels[i] if labels is not None else f"index {i}"
-        raise MessageError(topic, field, f"not finite ({values[i]} at {where})")
-    return values
+    i = int(np.flatnonzero(~np.isfinite(values))[0])
+    where = labels[i] if labels is not None else f"index {i}"
+    raise MessageError(topic, field, f"not finite ({values[i]} at {where})")
 
 
 def _vector(value: ArrayLike, size: int, topic: str, field: str) -> NDArray[np.float64]:
@@ -379,17 +375,22 @@ def _names(names: Sequence[str], topic: str, field: str) -> tuple[str, ...]:
     """Names as a tuple, each a non-empty string, none repeated."""
     if isinstance(names, str) or not isinstance(names, Sequence):
         raise MessageError(topic, field, f"expected a sequence of names, got {names!r}")
-    result = tuple(names)
-    if result in _VALID_NAMES:  # a node passes the same few name lists every step
-        return result
+    try:
+        return _checked_names(tuple(names), topic, field)
+    except TypeError:  # an unhashable entry (a list, a dict): not a name
+        raise MessageError(topic, field, f"expected non-empty strings, got {names!r}") from None
+
+
+@functools.lru_cache(maxsize=64)  # a node passes the same few name lists every step
+def _checked_names(result: tuple[str, ...], topic: str, field: str) -> tuple[str, ...]:
+    """``result`` once each name is a non-empty string and none is repeated (else MessageError,
+    which lru_cache does not keep: a bad list is checked, and refused, every time)."""
     for name in result:
         if not isinstance(name, str) or not name:
             raise MessageError(topic, field, f"expected non-empty strings, got {name!r}")
     if len(set(result)) != len(result):
         repeated = sorted({name for name in result if result.count(name) > 1})
         raise MessageError(topic, field, f"repeated names {repeated}")
-    if len(_VALID_NAMES) < _VALID_NAMES_MAX:
-        _VALID_NAMES.add(result)
     return result
 
 

@@ -61,7 +61,11 @@ def analyse(bags: Sequence[Path], out: Path | None, stream: IO[str] | None = Non
         )
         metrics[name], records[name] = m, record
     if len(metrics) > 1:
-        _compare(metrics, records, out or Path.cwd(), stream)
+        try:
+            _compare(metrics, records, out or Path.cwd(), stream)
+        except OSError as error:
+            print(f"uvms analyse: cannot write the comparison: {error}", file=stream)
+            failed += 1
     return 1 if failed else 0
 
 

@@ -226,6 +226,8 @@ def _compare(
         raise BagError(f"{path}: no {' and no '.join(missing)} messages: nothing to re-run")
     names = scenario.description.arm_joints
     stamps = sorted(set(by[ODOMETRY.name]) & set(by[JOINT_STATES.name]))
+    if not stamps:
+        raise BagError(f"{path}: odometry and joint_states share no stamp: nothing to re-run")
     rows: dict[str, list[tuple[int, np.ndarray]]] = {name: [] for name in OUTPUTS}
     unanswered = dict.fromkeys(OUTPUTS, 0)
     t0 = stamps[0]
@@ -244,7 +246,9 @@ def _compare(
         except (convert.MessageError, ArithmeticError, ValueError):
             offline_reference = None  # the node publishes nothing for it
         planner_steps += 1
-        present = [t for t, m in zip(PLANNER_OUTPUTS, recorded_reference, strict=True) if m]
+        present = [
+            t for t, m in zip(PLANNER_OUTPUTS, recorded_reference, strict=True) if m is not None
+        ]
         if offline_reference is None:
             for topic in present:
                 unanswered[topic] += 1
@@ -253,7 +257,10 @@ def _compare(
         else:
             # Each recorded reference against its re-run twin (the others fill the triple that
             # msg_defs reads together; only the recorded topics are compared).
-            mixed = [m or o for m, o in zip(recorded_reference, offline_reference, strict=True)]
+            mixed = [
+                o if m is None else m
+                for m, o in zip(recorded_reference, offline_reference, strict=True)
+            ]
             recorded, offline = (
                 _reference_rows(mixed, names),
                 _reference_rows(offline_reference, names),
@@ -267,7 +274,7 @@ def _compare(
         else:  # through the messages, as the node would have received them
             reference = convert.reference_from_messages(*mixed, names)
             fed_offline += 1
-        output = controller.update(state, reference)
+        output = controller.update(state, reference)  # never raises: the failsafe instead
         controller_steps += 1
         offline_tau = convert.tau_from_messages(
             *convert.tau_to_messages(output.tau, names, time_msg), names

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import sys
 from pathlib import Path
 from typing import Any
@@ -68,6 +69,23 @@ def _graph_case(case: str, out: Path) -> tuple[dict, RunRecord]:
     return json.loads((out / "metrics.json").read_text()), record
 
 
+# What a run leaves in <out>/<case>/ (uvms_bringup.runner), and the demo's figures beside it.
+_RUN_OUTPUT = {"bag", "logs", "parameters.yaml", "metrics.json"}
+
+
+def _replace_previous_runs(out: Path, cases: list[str]) -> None:
+    """Remove the case folders an earlier demo left in ``out`` (the runner never overwrites):
+    only a folder holding a run's outputs and figures, so nothing else is ever deleted."""
+    for case in cases:
+        folder = out / case
+        if not folder.is_dir() or not any(folder.iterdir()):
+            continue
+        names = {entry.name for entry in folder.iterdir()}
+        if names & _RUN_OUTPUT and all(n in _RUN_OUTPUT or n.endswith(".png") for n in names):
+            print(f"demo: replacing the previous run in {folder}", file=sys.stderr)
+            shutil.rmtree(folder)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m uvms_bringup.demo",
@@ -94,6 +112,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     cases = list(CASES) if args.case == "all" else [args.case]
     if args.via == "graph":
+        _replace_previous_runs(args.out, cases)
         code = run_cases(args.scenario, cases, args.out, jobs=args.jobs)
         if code != 0:
             print(f"demo: the graph run failed (exit {code}); see above", file=sys.stderr)

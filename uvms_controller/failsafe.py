@@ -6,7 +6,8 @@ fight a stale reference) and the arm holds the joint positions it had when the f
     τ_v = 0,    τ_q = g_q(q) + K_p (q_hold − q) − K_d q̇,    clipped to ± the effort limit,
 
 with g_q the arm rows of the nominal restoring forces n(q, ζ = 0) without current (gravity and
-buoyancy of the links and of the nominal payload, MATH.md 2.2), K_p [N m/rad] and K_d [N m s/rad]
+buoyancy of the links, MATH.md 2.2; the nominal model knows no payload, so a payload leaves a
+PD offset), K_p [N m/rad] and K_d [N m s/rad]
 per joint. While the state is fresh the PD acts on it; when the state itself is stale the last
 state received is used, so the torque stays the one that held the arm at that instant (a hold
 without feedback, the best a controller without state can do). A real arm's brakes replace this.

@@ -141,8 +141,12 @@ class ControllerNode(Node):
         )
 
     def _on_parameters(self, candidate: dict[str, Any]) -> None:
-        """A live change: build the new controller now (refused if it fails), use it next step."""
-        self._pending = controller_from_parameters(self._scenario, candidate)
+        """A live change: build the new controller now (refused if it fails), use it next step;
+        the failsafe's hold takes its new gains and effort limit at once (same hold position)."""
+        pending = controller_from_parameters(self._scenario, candidate)
+        hold = joint_hold_from_parameters(self._scenario, candidate)
+        hold.q_hold = self._hold.q_hold
+        self._pending, self._hold = pending, hold
 
     # --- inputs ----------------------------------------------------------------------------------
 

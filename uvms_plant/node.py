@@ -34,8 +34,11 @@ A command pair older than ``command_timeout_s`` (or none yet) is replaced by the
 /diagnostics reports STALE; it also reports the tick period jitter (p99 of |period − plant
 step| over the last 6000 ticks) and the overruns (ticks skipped because one ran past the next).
 
-One single-threaded executor runs every callback (the stepping thread only publishes and reads
-the latest command); nothing blocks in a callback, so lockstep cannot deadlock.
+One single-threaded executor runs every callback. In real time the stepping thread integrates
+the simulator, publishes the state and reads the latest command; it hands the end of the run
+(or its own failure: the run then aborts, exit 1) and the changes of the command condition to
+the executor thread through guard conditions, so /diagnostics and the node's state are written
+by one thread. Nothing blocks in a callback, so lockstep cannot deadlock.
 """
 
 from __future__ import annotations
@@ -93,6 +96,9 @@ ABORTED_EXIT_CODE = 1
 _NS = 1_000_000_000
 _WATCH_PERIOD_S = 0.05  # wall-time period of the lockstep timeout check [s]
 _FLUSH_TIMEOUT_S = 2.0  # wall time to wait for acknowledgements before exiting
+# Real time: how long a thread may hold the GIL before the stepping thread gets it back [s]
+# (CPython's default of 5 ms is half a plant step).
+_SWITCH_INTERVAL_S = 5e-4
 
 
 class PlantNode(Node):
@@ -164,12 +170,17 @@ class PlantNode(Node):
             self._per_control = round(self._dt_ns / self._plant_step_ns)
             self._tau_hold = self._failsafe
             self._command_time: float | None = None
+            self._stale_age: float | None = None  # command age when it went stale [s]
             self._thrust = np.zeros(len(self._thruster_names))
             # The plant steps in its own thread on absolute deadlines (uvms_plant.pacing): an
             # executor timer fires late whenever a callback runs, and every delay shifts it.
             self._pacer = Pacer(scenario.plant_step_s, self._tick_realtime)
             self._health.set_condition(diag.Level.STALE, "no commands yet: failsafe")
-            self._finished_signal = self.create_guard_condition(self._finish)
+            # The stepping thread hands every report to the executor thread through these.
+            self._pacing_error: str | None = None
+            self._ended_signal = self.create_guard_condition(self._end_realtime)
+            self._stale_signal = self.create_guard_condition(self._report_stale)
+            sys.setswitchinterval(_SWITCH_INTERVAL_S)
             self._stop_pacing = threading.Event()
             self._pacing = threading.Thread(
                 target=self._run_pacer, name="uvms_plant_realtime", daemon=True
@@ -319,7 +330,29 @@ class PlantNode(Node):
                     f"realtime_priority {priority}: SCHED_FIFO refused ({error}); "
                     "stepping at normal priority"
                 )
-        self._pacer.run(self._stop_pacing)
+        try:
+            self._pacer.run(self._stop_pacing)
+        except Exception as error:  # a diverging simulation, a publish refused: end the run
+            self._pacing_error = f"real-time stepping failed at t = {self._k * self._dt:.3f} s: "
+            self._pacing_error += f"{type(error).__name__}: {error}"
+            self._ended_signal.trigger()
+
+    def _end_realtime(self) -> None:
+        """Executor thread: the stepping thread ended the run (finished, or failed)."""
+        if self._pacing_error is not None:
+            self._abort(self._pacing_error)
+        else:
+            self._finish()
+
+    def _report_stale(self) -> None:
+        """Executor thread: report the stepping thread's change of the command condition."""
+        if self._stale:
+            age = self._stale_age
+            reason = "no commands yet" if age is None else f"commands {age:.2f} s old"
+            self._health.set_condition(diag.Level.STALE, f"{reason}: failsafe")
+            self.get_logger().warning(f"{reason}: failsafe (zero wrench, zero joint torque)")
+        else:
+            self._health.set_condition(diag.Level.OK, "running")
 
     def _tick_realtime(self) -> bool:
         """One plant tick (pacer thread): at a control instant publish the state of t_k, then
@@ -341,18 +374,13 @@ class PlantNode(Node):
             )
             self._publish_ground_truth(stamp)
             if self._k >= self._steps_total:
-                self._finished_signal.trigger()
+                self._ended_signal.trigger()
                 return False
         age = None if self._command_time is None else time.monotonic() - self._command_time
         stale = age is None or age > self._params["command_timeout_s"]
         if stale != self._stale:
-            self._stale = stale
-            if stale:
-                reason = "no commands yet" if age is None else f"commands {age:.2f} s old"
-                self._health.set_condition(diag.Level.STALE, f"{reason}: failsafe")
-                self.get_logger().warning(f"{reason}: failsafe (zero wrench, zero joint torque)")
-            else:
-                self._health.set_condition(diag.Level.OK, "running")
+            self._stale, self._stale_age = stale, age
+            self._stale_signal.trigger()
         if stale:
             self._failsafe_ticks += 1
         applied = self._sim.advance(
@@ -372,9 +400,10 @@ class PlantNode(Node):
         self._health.set_condition(diag.Level.OK, diag.FINISHED, report=True)
         wall = time.monotonic() - self._run_start
         t = self._k * self._dt
+        since = "first commands" if self._lockstep else "start"
         self.get_logger().info(
             f"finished: {self._k} steps to t = {t:.3f} s in {wall:.2f} s of wall time from the "
-            f"first commands (real-time factor {t / max(wall, 1e-9):.2f}), "
+            f"{since} (real-time factor {t / max(wall, 1e-9):.2f}), "
             f"{self._missed} missed steps, {self._rejected} rejected messages"
         )
         self.done.set_result(0)

@@ -4,7 +4,8 @@ Tick i is due at t_0 + i T (CLOCK_MONOTONIC, T the period in seconds): the loop 
 deadline, calls the tick, and measures the lateness of each wake-up, so a slow tick or a late
 wake-up does not shift the later deadlines (a relative timer drifts by every delay it sees). A
 tick that ends after the next deadline is an overrun: the deadlines it covered are skipped, not
-run back to back, because a burst of late plant steps is worse than a dropped one in real time.
+run back to back, because a burst of late plant steps is worse than a dropped one in real time
+(the simulated time then lags the wall clock by the skipped periods: count them in ``overruns``).
 
 The tick period jitter reported is |period − T| between successive ticks [s] (the same measure
 as a 100 Hz loop's p99 jitter figure), over a rolling window of the last ``window`` periods.
@@ -40,7 +41,7 @@ class Pacer:
         self._clock = clock
         self._sleep = sleep
         self._periods: deque[float] = deque(maxlen=window)
-        self.ticks = 0
+        self._lock = threading.Lock()  # the window is read from another thread (diagnostics)
         self.overruns = 0  # deadlines skipped because a tick ended after them
         self._last_start: float | None = None
 
@@ -55,9 +56,9 @@ class Pacer:
                 return
             start = self._clock()
             if self._last_start is not None:
-                self._periods.append(start - self._last_start)
+                with self._lock:
+                    self._periods.append(start - self._last_start)
             self._last_start = start
-            self.ticks += 1
             if not self._tick():
                 return
             deadline += self.period_s
@@ -69,7 +70,8 @@ class Pacer:
 
     def jitter_s(self, percentile: float = 99.0) -> float | None:
         """The given percentile of |period − T| over the window [s]; None before two ticks."""
-        if not self._periods:
+        with self._lock:
+            periods = np.array(self._periods)
+        if periods.size == 0:
             return None
-        periods = np.fromiter(self._periods, float, len(self._periods))
         return float(np.percentile(np.abs(periods - self.period_s), percentile))

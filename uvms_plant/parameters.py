@@ -17,7 +17,8 @@ PARAMETERS: Final = {
     ),
     "mode": ParameterSpec(
         "lockstep: the plant owns time and waits for each step's commands; realtime: a "
-        "wall-clock timer integrates with the latest command (zero-order hold)",
+        "stepping thread integrates on wall-clock deadlines with the latest command "
+        "(zero-order hold)",
         choices=MODES,
         read_only=True,
     ),

@@ -7,9 +7,11 @@ nothing; read-only parameters cannot change at run time.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
+import numpy as np
 import pytest
 from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter
@@ -23,6 +25,8 @@ from msg_defs.parameters import (
     parameter_defaults,
 )
 from uvms_controller.node import ControllerNode
+from uvms_model.paths import ros_parameters
+from uvms_model.scenario import load_scenario, scenario_path
 from uvms_planner.node import PlannerNode
 from uvms_plant.node import PlantNode
 
@@ -193,3 +197,17 @@ def test_a_valid_gain_change_builds_the_new_core_for_the_next_step(ros: Any) -> 
     (result,) = controller.set_parameters([Parameter("c1.k_s", value=[30.0] * 6)])
     assert result.successful, result.reason
     assert list(controller._pending.gains.k_s) == [30.0] * 6
+
+
+def test_a_live_change_of_the_hold_gains_reaches_the_failsafe(ros: Any) -> None:
+    controller = ros.add(ControllerNode(context=ros.context))
+    state = load_scenario(scenario_path("paper_arc")).initial_state
+    controller._hold.hold(state)
+    moved = dataclasses.replace(state, q=state.q + 0.01)
+    before = controller._hold.tau(moved)
+    (result,) = controller.set_parameters([Parameter("hold_kp", value=[200.0] * 3)])
+    assert result.successful, result.reason
+    after = controller._hold.tau(moved)
+    # K_p from 100 to 200 N m/rad at 0.01 rad from the (kept) hold position: 1 N m more, back
+    kp_before = ros_parameters("uvms_controller")["hold_kp"]
+    np.testing.assert_allclose(after[6:] - before[6:], (200.0 - np.array(kp_before)) * -0.01)
