@@ -34,7 +34,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any, Final
 
-from uvms_analysis.bag import custom_data, metrics_from_bag
+from uvms_analysis.bag import BagError, custom_data, metrics_from_bag
 from uvms_bringup.runner import RunOutcome, RunSpec, resolve_scenario, run_one
 
 ROOT: Final = Path(__file__).resolve().parent.parent
@@ -168,16 +168,28 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{args.bags} left as it was", file=sys.stderr)
         return 1
 
-    bags = args.bags
-    bags.mkdir(parents=True, exist_ok=True)
+    # Every bag is read and checked before bags/ is touched: all four are replaced, or none.
     metrics: dict[str, dict[str, Any]] = {}
     sizes: dict[str, float] = {}
+    try:
+        for case in CASES:
+            recorded = args.work / case / "bag"
+            metrics[case] = metrics_from_bag(recorded)
+            sizes[case] = _size_mib(recorded)
+    except BagError as error:
+        print(f"FAILED {error}\n{args.bags} left as it was", file=sys.stderr)
+        return 1
+    short = [c for c in CASES if metrics[c]["incomplete_steps"] or metrics[c]["missed_steps"]]
+    if short:
+        print(f"FAILED incomplete or missed steps in {', '.join(short)}", file=sys.stderr)
+        print(f"{args.bags} left as it was", file=sys.stderr)
+        return 1
+    bags = args.bags
+    bags.mkdir(parents=True, exist_ok=True)
     for case in CASES:
         target = bags / case
         shutil.rmtree(target, ignore_errors=True)
         shutil.copytree(args.work / case / "bag", target)
-        metrics[case] = metrics_from_bag(target)
-        sizes[case] = _size_mib(target)
     revision = custom_data(bags / CASES[0]).get("git_revision", "unknown")
     expected = {
         "scenario": SCENARIO,

@@ -1,9 +1,17 @@
-"""Shared fixtures: the default description and seeded random UVMS states."""
+"""Shared fixtures: the default description, seeded random UVMS states, and the bag of one short
+lockstep run of the graph shared by the tests that read a bag (made once per session)."""
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from uvms_model.description import UvmsDescription, load_description
+from uvms_model.paths import config_dir
 from uvms_model.state import UvmsState
 
 
@@ -29,3 +37,32 @@ def _random_state(
     return UvmsState.from_eta(
         eta, q, nu=speed * rng.standard_normal(6), q_dot=speed * rng.standard_normal(n)
     )
+
+
+SHORT_RUN_S = 2.0  # simulated length of the shared short run [s]
+SHORT_RUN_CASE = "proposed_c1"
+
+
+@pytest.fixture(scope="session")
+def short_run_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The bag of a short lockstep run of the graph (2 s of paper_arc, proposed_c1)."""
+    root = tmp_path_factory.getbasetemp() / "uvms_short_run"
+    scenarios = root / "scenarios"
+    scenarios.mkdir(parents=True, exist_ok=True)
+    shutil.copy(config_dir() / "scenarios" / "paper_arc.yaml", scenarios / "paper_arc.yaml")
+    scenario = scenarios / "short_arc.yaml"
+    scenario.write_text(f"extends: paper_arc\nname: short_arc\nduration_s: {SHORT_RUN_S}\n")
+    env = {k: v for k, v in os.environ.items() if k not in ("ROS_DOMAIN_ID", "ROS_NAMESPACE")}
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    result = subprocess.run(
+        [sys.executable, "-m", "uvms_bringup.cli", "run", "--scenario", str(scenario)]
+        + ["--case", SHORT_RUN_CASE, "--out", str(root / "out")],
+        cwd=Path(__file__).resolve().parents[1],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    return root / "out" / SHORT_RUN_CASE / "bag"

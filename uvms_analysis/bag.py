@@ -157,7 +157,8 @@ def custom_data(bag_path: str | Path) -> dict[str, str]:
     return dict(info.get("custom_data") or {})
 
 
-def _namespace(custom: Mapping[str, str]) -> str:
+def recorded_namespace(custom: Mapping[str, str]) -> str:
+    """The ROS namespace the recorder ran in, ending in "/" ("/" when the bag does not say)."""
     try:
         recorder = yaml.safe_load(custom.get(RECORDER_KEY, "")) or {}
     except yaml.YAMLError:
@@ -174,7 +175,7 @@ def read_messages(bag_path: str | Path, topics: Any = None) -> BagMessages:
     """
     path = Path(bag_path)
     custom = custom_data(path)
-    namespace = _namespace(custom)
+    namespace = recorded_namespace(custom)
     wanted = set(TOPICS if topics is None else topics)
     contract_of = {
         (name if name.startswith("/") else namespace + name): name
@@ -412,7 +413,7 @@ def _read_run(
     if absent:
         raise BagError(
             f"{messages.path}: no {', '.join(absent)} in the bag (topics in the recorder's "
-            f"namespace {_namespace(messages.custom_data)}): every step needs "
+            f"namespace {recorded_namespace(messages.custom_data)}): every step needs "
             f"{', '.join(STEP_TOPICS)}"
         )
     custom = messages.custom_data

@@ -43,10 +43,10 @@ from uvms_bringup.runner import (
     RunError,
     RunOutcome,
     RunSpec,
-    _interrupts,
-    _json,
     resolve_scenario,
     run_one,
+    stop_on_signals,
+    to_json,
 )
 
 VARIATIONS_DIR: Final = "variations"
@@ -309,7 +309,7 @@ def run_monte_carlo(
         progress.ended(seed, failed, _report(seed, outcome))
         return outcome
 
-    with _interrupts(stop):
+    with stop_on_signals(stop):
         if jobs <= 1 or len(chosen) == 1:
             for seed in chosen:
                 results[seed].outcome = run_seed(seed)
@@ -321,7 +321,7 @@ def run_monte_carlo(
     progress.close()
 
     summary = monte_carlo_summary(name, str(path), case, mode, list(results.values()))
-    (out / "summary.json").write_text(_json(summary))
+    (out / "summary.json").write_text(to_json(summary))
     (out / "summary.md").write_text(summary_table(summary))
     ok_metrics = [r.outcome.metrics for r in results.values() if _ok(r)]
     if ok_metrics:

@@ -47,7 +47,7 @@ from rosbags.rosbag2.errors import ReaderError
 from msg_defs.convert import clock_msg, nanoseconds_to_stamp
 from msg_defs.endpoints import publisher
 from msg_defs.topics import CLOCK, TOPICS, type_name
-from uvms_analysis.bag import BagError, _namespace, custom_data
+from uvms_analysis.bag import BagError, custom_data, recorded_namespace
 
 NODE_NAME: Final = "uvms_replay"
 PROGRESS_PERIOD_S: Final = 1.0
@@ -112,7 +112,7 @@ def plan_replay(bag: str | Path, topics: Sequence[str] | None = None) -> ReplayP
     recorded type that is not the contract's, nothing to replay).
     """
     path = Path(bag)
-    namespace = _namespace(custom_data(path))  # BagError for a missing or foreign folder
+    namespace = recorded_namespace(custom_data(path))  # BagError for a missing or foreign folder
     wanted = contract_topics(topics) if topics else None
     counts: dict[str, int] = {}
     recorded_names: dict[str, str] = {}

@@ -656,7 +656,7 @@ class _Run:
                 f"{spec.case}: {incomplete} steps lack a recorded message and are left out of "
                 "the metrics (see uvms_analysis.bag.read_run's 'missing')"
             )
-        (spec.run_dir / "metrics.json").write_text(_json(outcome.metrics))
+        (spec.run_dir / "metrics.json").write_text(to_json(outcome.metrics))
         return outcome
 
     def _sim_time(self) -> float:
@@ -791,7 +791,7 @@ def _nest(values: Mapping[str, Any]) -> dict[str, Any]:
     return tree
 
 
-def _json(data: Any) -> str:
+def to_json(data: Any) -> str:
     def plain(value: Any) -> Any:
         if isinstance(value, float) and not math.isfinite(value):
             return None
@@ -841,7 +841,7 @@ class _Progress:
 
 
 @contextlib.contextmanager
-def _interrupts(stop: threading.Event) -> Iterator[None]:
+def stop_on_signals(stop: threading.Event) -> Iterator[None]:
     """SIGINT/SIGTERM set ``stop`` (the runs then stop their nodes in order) instead of raising."""
     if threading.current_thread() is not threading.main_thread():
         yield
@@ -911,7 +911,7 @@ def run_cases(
     stop = threading.Event()
     progress = _Progress(stream)
     outcomes: list[RunOutcome] = []
-    with _interrupts(stop):
+    with stop_on_signals(stop):
         if jobs <= 1 or len(specs) == 1:
             for spec in specs:
                 if stop.is_set():
@@ -923,7 +923,7 @@ def run_cases(
                 outcomes = [_reported(f.result(), progress, stream) for f in futures]
     if len(cases) > 1:
         comparison = _comparison(name, outcomes)
-        (out / "comparison.json").write_text(_json(comparison))
+        (out / "comparison.json").write_text(to_json(comparison))
         print(f"comparison: {out / 'comparison.json'}", file=stream)
     if any(outcome.interrupted for outcome in outcomes) or stop.is_set():
         return EXIT_INTERRUPTED

@@ -8,10 +8,6 @@ changed in the stored parameters) show that the comparison finds what differs, w
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import subprocess
-import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -24,7 +20,6 @@ from rosbags.typesys import Stores, get_typestore
 from uvms_analysis.bag import BagError, custom_data
 from uvms_analysis.offline import DEFAULT_TOLERANCE, OUTPUTS, compare_offline
 from uvms_bringup import cli
-from uvms_model.paths import config_dir
 
 REPO = Path(__file__).resolve().parents[2]
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -36,40 +31,9 @@ REFERENCE_BAGS = REPO / "bags"
 pytestmark = pytest.mark.graph  # the bag comes from a run of the graph
 
 
-def recorded_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The bag of a short lockstep run of the graph (2 s of paper_arc, proposed_c1).
-
-    Made once per session in the session's base temp folder, so that the test modules that need
-    it (here and test/bringup/test_replay.py) share one run.
-    """
-    root = tmp_path_factory.getbasetemp() / "uvms_short_run"
-    bag = root / "out" / CASE / "bag"
-    if (bag / "metadata.yaml").is_file():
-        return bag
-    scenarios = root / "scenarios"
-    scenarios.mkdir(parents=True, exist_ok=True)
-    shutil.copy(config_dir() / "scenarios" / "paper_arc.yaml", scenarios / "paper_arc.yaml")
-    scenario = scenarios / "short_arc.yaml"
-    scenario.write_text(f"extends: paper_arc\nname: short_arc\nduration_s: {DURATION_S}\n")
-    env = {k: v for k, v in os.environ.items() if k not in ("ROS_DOMAIN_ID", "ROS_NAMESPACE")}
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    result = subprocess.run(
-        [sys.executable, "-m", "uvms_bringup.cli", "run", "--scenario", str(scenario)]
-        + ["--case", CASE, "--out", str(root / "out")],
-        cwd=REPO,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
-    assert result.returncode == 0, result.stdout + result.stderr
-    return bag
-
-
 @pytest.fixture(scope="module")
-def bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return recorded_bag(tmp_path_factory)
+def bag(short_run_bag: Path) -> Path:
+    return short_run_bag
 
 
 def copy_bag(

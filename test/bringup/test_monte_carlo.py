@@ -157,7 +157,7 @@ def test_a_failing_seed_is_reported_and_the_others_still_finish(tmp_path, monkey
 
 def test_an_interrupt_stops_starting_seeds_and_exits_130(tmp_path, monkeypatch):
     def interrupted_first(spec, stop, progress):
-        stop.set()  # what Ctrl-C does (runner._interrupts)
+        stop.set()  # what Ctrl-C does (runner.stop_on_signals)
         return RunOutcome(spec.case, spec.run_dir, error="interrupted at t = 0.50 s",
                           interrupted=True)  # fmt: skip
 

@@ -8,9 +8,7 @@ refused with one line and a non-zero exit code, before any ROS context exists.
 
 from __future__ import annotations
 
-import os
 import re
-import shutil
 import signal
 import subprocess
 import sys
@@ -31,7 +29,6 @@ from sensor_msgs.msg import JointState
 from msg_defs.topics import ODOMETRY, WRENCH_COMMAND, type_name
 from uvms_bringup import cli
 from uvms_bringup.runner import DomainLease, graph_environment
-from uvms_model.paths import config_dir
 
 REPO = Path(__file__).resolve().parents[2]
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -40,40 +37,9 @@ CASE = "proposed_c1"
 RATE = 5.0
 
 
-def recorded_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The bag of a short lockstep run of the graph (2 s of paper_arc, proposed_c1).
-
-    Made once per session in the session's base temp folder, so that the test modules that need
-    it (here and test/analysis/test_offline.py) share one run.
-    """
-    root = tmp_path_factory.getbasetemp() / "uvms_short_run"
-    bag = root / "out" / CASE / "bag"
-    if (bag / "metadata.yaml").is_file():
-        return bag
-    scenarios = root / "scenarios"
-    scenarios.mkdir(parents=True, exist_ok=True)
-    shutil.copy(config_dir() / "scenarios" / "paper_arc.yaml", scenarios / "paper_arc.yaml")
-    scenario = scenarios / "short_arc.yaml"
-    scenario.write_text(f"extends: paper_arc\nname: short_arc\nduration_s: {DURATION_S}\n")
-    env = {k: v for k, v in os.environ.items() if k not in ("ROS_DOMAIN_ID", "ROS_NAMESPACE")}
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    result = subprocess.run(
-        [sys.executable, "-m", "uvms_bringup.cli", "run", "--scenario", str(scenario)]
-        + ["--case", CASE, "--out", str(root / "out")],
-        cwd=REPO,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
-    assert result.returncode == 0, result.stdout + result.stderr
-    return bag
-
-
 @pytest.fixture(scope="module")
-def bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return recorded_bag(tmp_path_factory)
+def bag(short_run_bag: Path) -> Path:
+    return short_run_bag
 
 
 def recorded_stamps(bag: Path, topic: str) -> list[int]:
