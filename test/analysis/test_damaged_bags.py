@@ -17,6 +17,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
@@ -122,6 +123,15 @@ def test_a_killed_recorders_bag_is_analysed_up_to_its_last_complete_chunk(tmp_pa
     assert int(expected) == STEPS
     assert int(recovered) + int(lost) == STEPS
     assert 0.3 * STEPS < int(recovered) < 0.7 * STEPS  # about half of the file, half the run
+    # independently, from the full file's chunk index: the steps up to the end time of the last
+    # chunk that the cut left whole (bag times are the lockstep stamps t_k)
+    (mcap_file,) = REFERENCE.glob("*.mcap")
+    size = next(bag.glob("*.mcap")).stat().st_size
+    with mcap_file.open("rb") as stream:
+        chunks = make_reader(stream).get_summary().chunk_indexes
+    whole = [c for c in chunks if c.chunk_start_offset + c.chunk_length <= size]
+    last_end_ns = max(c.message_end_time for c in whole)
+    assert abs(int(recovered) - (last_end_ns // 10_000_000 + 1)) <= 1
     assert float(lost_s) == pytest.approx(int(lost) * 0.01, abs=0.006)
     assert re.search(r"a torn tail of \d+ of \d+ bytes of bag\.mcap dropped", output)
     assert "metadata (scenario, parameters) was lost" in output

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from uvms_controller.failsafe import JointHold
+from uvms_model.dynamics import Dynamics
 from uvms_model.paths import ros_parameters
 from uvms_model.scenario import load_scenario, scenario_path
 from uvms_model.state import UvmsState
@@ -73,3 +74,13 @@ def test_without_any_state_the_failsafe_is_all_zero_and_release_forgets_the_hold
 def test_negative_gains_are_refused():
     with pytest.raises(ValueError, match="kp >= 0"):
         JointHold(NOMINAL, np.full(3, -1.0), np.full(3, 1.0), EFFORT_LIMIT)
+
+
+def test_at_the_hold_position_at_rest_the_torque_is_the_nominal_gravity_and_buoyancy():
+    hold = _hold()
+    state = SCENARIO.initial_state  # at rest
+    hold.hold(state)
+    _, n = Dynamics(NOMINAL).terms(state.q_pin, np.zeros(9))
+    tau = hold.tau(state)
+    np.testing.assert_allclose(tau[6:], n[6:], atol=1e-12)  # no PD term: only the feed-forward
+    assert np.any(np.abs(n[6:]) > 0.1)  # the links do weigh in water
