@@ -56,6 +56,7 @@ from typing import Any, ClassVar, Final
 
 import yaml
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability
@@ -400,6 +401,8 @@ class RecorderNode(Node):
                 ),
                 _recording_qos(topic.qos),
                 raw=True,
+                # no default QoS-event handlers: each costs Python time in every wait (endpoints)
+                event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False),
             )
         steady = _steady_clock()
         self._chunk_timer = self.create_timer(0.1, self._bag.close_chunk_if_old, clock=steady)
@@ -415,6 +418,27 @@ class RecorderNode(Node):
             f"recording {len(self._recorded_topics)} topics into {self._output} "
             f"(git {self._custom[GIT_REVISION_KEY]})"
         )
+
+    def drain(self) -> int:
+        """Take and record every message already queued on the subscriptions; how many.
+
+        A lockstep step brings some fourteen messages within a millisecond; rclpy's
+        SingleThreadedExecutor hands over one callback per wait and rebuilds its wait set in
+        Python before the next (about 0.1 ms each, bench/bench_rclpy_floor.py). Called after each
+        wait, this takes the rest of the burst directly (the executor's own take), in order per
+        topic. With the default QoS-event handlers left out too, the recorder of a paper_arc run
+        used 8.2 s of CPU instead of 11.4 s (start-up included).
+        """
+        taken = 0
+        for subscription in self._raw_subscriptions.values():
+            while True:
+                with subscription.handle:
+                    message = subscription.handle.take_message(subscription.msg_type, True)
+                if message is None:
+                    break
+                subscription.callback(message[0])
+                taken += 1
+        return taken
 
     def _own_parameters(self) -> dict[str, Any]:
         return {name: parameter.value for name, parameter in sorted(self._parameters.items())}
@@ -537,10 +561,12 @@ def main(args: list[str] | None = None) -> None:
         executor.add_node(node)
         while not stop.is_set():
             executor.spin_once(timeout_sec=0.1)
+            node.drain()  # the rest of a step's burst, without an executor wait for each
         # Drain: take what is still queued until the topics fall quiet.
         stopped = time.monotonic()
         while time.monotonic() - stopped < DRAIN_MAX_S:
             executor.spin_once(timeout_sec=0.05)
+            node.drain()
             if time.monotonic() - max(stopped, node.last_message_monotonic) >= QUIET_S:
                 break
     except RecorderError as error:

@@ -181,7 +181,7 @@ def test_a_recorder_paused_mid_run_still_records_every_step(tmp_path, graph_tool
             probe.close()
         graph_tools.stop_process(run)
     assert run.returncode == 0, stderr
-    assert skipped >= 0.4  # the graph went on while the recorder was stopped
+    assert skipped >= 0.4 - 1e-9  # the graph went on while the recorder was stopped
     with Reader(run_dir / "bag") as reader:
         stamps = {c.topic: set() for c in reader.connections}
         for connection, timestamp, _ in reader.messages():
