@@ -18,8 +18,8 @@ which do nothing but publish pre-built messages and match stamps:
 Topic names, types and QoS are the contract's (msg_defs.topics); every node is spun by rclpy's
 single-threaded executor, like ours; planner, controller and recorder use sim time (a /clock
 subscription of rclpy's TimeSource) where the variant says so. Each variant runs on a private ROS
-domain (101..200, a lock file per id next to uvms_bringup.runner's leases, which use 10..100) with
-discovery on localhost. The plant waits until the graph is discovered (its publishers matched,
+domain leased as ``uvms run`` leases its own (uvms_bringup.runner.DomainLease) with discovery on
+localhost. The plant waits until the graph is discovered (its publishers matched,
 the recorder's subscriptions all matched), re-publishes step 0 until
 the first round trip is back (the warm-up), then times ``--steps`` steps on CLOCK_MONOTONIC: the
 step period from commands k-1 received to commands k received (publishing step k included). The
@@ -55,7 +55,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import ctypes
-import fcntl
 import json
 import os
 import select
@@ -71,10 +70,11 @@ from typing import IO, Any
 
 import numpy as np
 
+from uvms_bringup.runner import DomainLease, graph_environment
+
 STEP_NS = 10_000_000  # the control period of the lockstep run [ns]
 NS = 1_000_000_000
 TCK = os.sysconf("SC_CLK_TCK")
-DOMAIN_IDS = range(101, 201)
 READY_TIMEOUT_S = 30.0  # discovery, before step 0 [s]
 STEP_TIMEOUT_S = 5.0  # one step without an answer aborts the variant [s]
 STOP_GRACE_S = 5.0  # SIGINT -> SIGTERM -> SIGKILL, each [s]
@@ -484,45 +484,6 @@ def child_main(config: dict) -> None:
 # --- the orchestration ---------------------------------------------------------------------------
 
 
-class _DomainLease:
-    """A ROS domain id in DOMAIN_IDS, locked like uvms_bringup.runner.DomainLease does its own."""
-
-    def __enter__(self) -> int:
-        folder = Path(tempfile.gettempdir()) / "uvms-ros-domains"
-        folder.mkdir(exist_ok=True)
-        ids = list(DOMAIN_IDS)
-        start = int.from_bytes(os.urandom(2)) % len(ids)
-        for domain in ids[start:] + ids[:start]:
-            handle = (folder / f"{domain}.lock").open("w")
-            try:
-                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
-                handle.close()
-                continue
-            handle.write(f"{os.getpid()}\n")
-            handle.flush()
-            self._file = handle
-            return domain
-        sys.exit(f"bench_rclpy_floor: no free ROS domain id in {ids[0]}..{ids[-1]}")
-
-    def __exit__(self, *exc: object) -> None:
-        fcntl.flock(self._file, fcntl.LOCK_UN)
-        self._file.close()
-
-
-def _environment(domain_id: int, log_dir: Path) -> dict[str, str]:
-    env = dict(os.environ)
-    for leaked in ("ROS_LOCALHOST_ONLY", "ROS_STATIC_PEERS", "ROS_NAMESPACE"):
-        env.pop(leaked, None)
-    env.update(
-        ROS_DOMAIN_ID=str(domain_id),
-        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-        ROS_LOG_DIR=str(log_dir),
-        PYTHONUNBUFFERED="1",
-    )
-    return env
-
-
 def _die_with_parent() -> None:
     """In the child before exec: SIGTERM when the bench dies, even by SIGKILL (Linux)."""
     libc = ctypes.CDLL(None, use_errno=True)
@@ -618,8 +579,8 @@ def run_variant(variant: Variant, steps: int, work: Path) -> dict[str, Any]:
     }
     children = _Children()
     marks: list[dict[str, Any]] = []
-    with _DomainLease() as domain_id:
-        env = _environment(domain_id, folder / "ros_log")
+    with DomainLease() as domain_id:
+        env = graph_environment(domain_id, folder)
         try:
             roles = (["recorder"] if variant.recorder else []) + ["planner", "controller"]
             ready = str(folder / "recorder.ready")
@@ -731,8 +692,8 @@ def report_in_process(work: Path) -> None:
     folder.mkdir()
     topics = {"plant": ["odometry", "joint_states"], "planner": [], "controller": []}
     children = _Children()
-    with _DomainLease() as domain_id:
-        env = _environment(domain_id, folder / "ros_log")
+    with DomainLease() as domain_id:
+        env = graph_environment(domain_id, folder)
         os.environ.update(env)  # this process joins the domain too
         config = {"role": "recorder", "sim_time": False, "topics": topics, "steps": 0}
         config["executor"] = "single"
