@@ -37,13 +37,11 @@ from typing import IO, Any, Final
 from uvms_bringup.runner import (
     EXIT_FAILED,
     EXIT_INTERRUPTED,
-    MODES,
     PROGRESS_PERIOD_LOG_S,
     PROGRESS_PERIOD_TTY_S,
-    RunError,
     RunOutcome,
     RunSpec,
-    resolve_scenario,
+    checked_scenario,
     run_one,
     stop_on_signals,
     to_json,
@@ -246,17 +244,13 @@ def run_monte_carlo(
     stream: IO[str] = sys.stderr,
 ) -> int:
     """``uvms run --seeds N``: seeds ``seed_base .. seed_base + N - 1`` of one case; exit code."""
-    if mode not in MODES:
-        print(f"uvms run: --mode {mode}: expected one of {', '.join(MODES)}", file=stream)
-        return EXIT_FAILED
     if seeds < 1:
         print(f"uvms run: --seeds {seeds}: expected at least 1", file=stream)
         return EXIT_FAILED
-    try:
-        path, name, duration = resolve_scenario(scenario)
-    except RunError as error:
-        print(f"uvms run: {error}", file=stream)
+    resolved = checked_scenario(scenario, mode, stream)
+    if resolved is None:
         return EXIT_FAILED
+    path, name, duration = resolved
     out = out.resolve()
     chosen = list(range(seed_base, seed_base + seeds))
     folders = [out / VARIATIONS_DIR, *(seed_folder(out, s) for s in chosen)]

@@ -884,6 +884,18 @@ def resolve_scenario(name_or_path: str) -> tuple[Path, str, float]:
     return Path(path).resolve(), scenario.name, scenario.duration_s
 
 
+def checked_scenario(scenario: str, mode: str, stream: IO[str]) -> tuple[Path, str, float] | None:
+    """resolve_scenario for `uvms run` after a check of the mode; None once the reason is out."""
+    if mode not in MODES:
+        print(f"uvms run: --mode {mode}: expected one of {', '.join(MODES)}", file=stream)
+        return None
+    try:
+        return resolve_scenario(scenario)
+    except RunError as error:
+        print(f"uvms run: {error}", file=stream)
+        return None
+
+
 def run_cases(
     scenario: str,
     cases: Sequence[str],
@@ -898,14 +910,10 @@ def run_cases(
 
     With more than one case, ``<out>/comparison.json`` puts their metrics side by side.
     """
-    if mode not in MODES:
-        print(f"uvms run: --mode {mode}: expected one of {', '.join(MODES)}", file=stream)
+    resolved = checked_scenario(scenario, mode, stream)
+    if resolved is None:
         return EXIT_FAILED
-    try:
-        path, name, duration = resolve_scenario(scenario)
-    except RunError as error:
-        print(f"uvms run: {error}", file=stream)
-        return EXIT_FAILED
+    path, name, duration = resolved
     out = out.resolve()
     specs = [RunSpec(path, name, duration, case, out, mode, timeout_s) for case in cases]
     stop = threading.Event()
