@@ -44,6 +44,7 @@ from msg_defs.parameters import (
     declare_node_parameters,
     load_scenario_parameter,
 )
+from msg_defs.process import shut_down_on_sigint
 from msg_defs.topics import (
     DIAGNOSTICS,
     EE_REFERENCE,
@@ -205,6 +206,7 @@ class PlannerNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Run the planner node until SIGINT or SIGTERM."""
+    shut_down_on_sigint()  # no KeyboardInterrupt inside rclpy (msg_defs.process)
     rclpy.init(args=args)
     node = None
     exit_code = 0

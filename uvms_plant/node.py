@@ -76,6 +76,7 @@ from msg_defs.parameters import (
     declare_node_parameters,
     load_scenario_parameter,
 )
+from msg_defs.process import shut_down_on_sigint
 from msg_defs.topics import (
     CLOCK,
     DIAGNOSTICS,
@@ -463,6 +464,7 @@ class PlantNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Run the plant node until SIGINT/SIGTERM, or until the run is over (exit_on_finish)."""
+    shut_down_on_sigint()  # no KeyboardInterrupt inside rclpy (msg_defs.process)
     rclpy.init(args=args)
     node = None
     exit_code = 0

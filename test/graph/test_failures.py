@@ -157,7 +157,7 @@ def test_a_recorder_paused_mid_run_still_records_every_step(tmp_path, graph_tool
     """The publishers keep PUBLISHER_DEPTH samples for a reader that has not acknowledged them:
     a recorder starved of CPU (SIGSTOP for 0.4 s, some 60 lockstep steps) catches up, and the
     bag holds every step of every topic."""
-    scenario = graph_tools.short_scenario(tmp_path / "scenarios", duration_s=4.0)
+    scenario = graph_tools.short_scenario(tmp_path / "scenarios", duration_s=10.0)
     out = tmp_path / "out"
     run = graph_tools.start_run(
         "--scenario", str(scenario), "--case", "proposed_c1", "--out", str(out)
@@ -186,6 +186,7 @@ def test_a_recorder_paused_mid_run_still_records_every_step(tmp_path, graph_tool
         stamps = {c.topic: set() for c in reader.connections}
         for connection, timestamp, _ in reader.messages():
             stamps[connection.topic].add(timestamp)
-    every_step = {round(k * 1e7) for k in range(401)}  # t_0 .. t_400, 4 s at 100 Hz
+    # t_0 .. t_1000, 10 s at 100 Hz (long enough that the probe sees t = 1 s before the end)
+    every_step = {round(k * 1e7) for k in range(1001)}
     for topic in ("/odometry", "/joint_states", "/planner/ee_reference", "/controller/wrench"):
         assert stamps[topic] >= every_step, (topic, sorted(every_step - stamps[topic])[:5])
