@@ -70,7 +70,7 @@ from typing import IO, Any
 
 import numpy as np
 
-from uvms_bringup.runner import DomainLease, graph_environment
+from uvms_bringup.runner import PUBLISHES, DomainLease, graph_environment
 
 STEP_NS = 10_000_000  # the control period of the lockstep run [ns]
 NS = 1_000_000_000
@@ -79,23 +79,8 @@ READY_TIMEOUT_S = 30.0  # discovery, before step 0 [s]
 STEP_TIMEOUT_S = 5.0  # one step without an answer aborts the variant [s]
 STOP_GRACE_S = 5.0  # SIGINT -> SIGTERM -> SIGKILL, each [s]
 
-FULL_TOPICS = {
-    "plant": [
-        "/clock",
-        "odometry",
-        "joint_states",
-        "plant/ee_pose",
-        "plant/disturbance",
-        "plant/thrusters",
-    ],
-    "planner": [
-        "planner/vehicle_reference",
-        "planner/joint_reference",
-        "planner/ee_reference",
-        "planner/internals",
-    ],
-    "controller": ["controller/wrench", "controller/joint_effort", "controller/internals"],
-}
+# What each node publishes in a step, in the order it publishes (the runner's table).
+FULL_TOPICS = {role: list(topics) for role, topics in PUBLISHES.items()}
 ESSENTIAL_TOPICS = {
     "plant": ["odometry", "joint_states"],
     "planner": ["planner/vehicle_reference"],
