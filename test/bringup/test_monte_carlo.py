@@ -14,6 +14,7 @@ import os
 import shutil
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -270,3 +271,26 @@ def test_two_seeds_run_in_parallel_and_their_summary_matches_the_bags(tmp_path):
     pixels = image.reshape(-1, image.shape[-1])
     assert len(np.unique(pixels, axis=0)) > 10 and image.std() > 0.01
     assert "| ee_position_error_rms_m | 2 |" in (out / "summary.md").read_text()
+
+
+def test_an_interrupt_with_parallel_seeds_lets_the_running_ones_end_and_starts_no_more(
+    tmp_path, monkeypatch
+):
+    started = threading.Barrier(2)  # two seeds run at once before the interrupt
+
+    def runs(spec, stop, progress):
+        seed = int(spec.run_dir.name.split("_")[-1])
+        if seed < 2:
+            started.wait(timeout=10)
+            stop.set()  # what Ctrl-C does (runner.stop_on_signals)
+            return RunOutcome(spec.case, spec.run_dir, error="interrupted", interrupted=True)
+        return RunOutcome(spec.case, spec.run_dir, metrics={"energy_J": 1.0})
+
+    monkeypatch.setattr(monte_carlo, "run_one", runs)
+    out, stream = tmp_path / "mc", io.StringIO()
+    code = monte_carlo.run_monte_carlo("paper_arc", "pse_c1", 5, out, jobs=2, stream=stream)
+    assert code == 130
+    summary = json.loads((out / "summary.json").read_text())
+    assert sorted(summary["interrupted"]) == [0, 1]
+    assert summary["not_run"] == [2, 3, 4]
+    assert summary["failed"] == []
