@@ -57,7 +57,14 @@ from uvms_planner.parameters import NODE_NAME as PLANNER_NODE
 from uvms_planner.parameters import PARAMETERS as PLANNER_PARAMETERS
 from uvms_planner.parameters import planner_from_parameters
 
-from .bag import BagError, case_of_parameters, parameters_of_bag, read_messages, scenario_of_bag
+from .bag import (
+    BagError,
+    case_of_parameters,
+    parameters_of_bag,
+    read_messages,
+    readable_bag,
+    scenario_of_bag,
+)
 
 DEFAULT_TOLERANCE: Final = 1e-9
 """Largest absolute difference still counted as "the same" (float round-off, in SI units)."""
@@ -180,7 +187,16 @@ def compare_offline(
     ``{"uvms_controller": {"c1.k_s": [...]}}``). Raises BagError.
     """
     try:
-        return _compare(Path(bag_path), tolerance, overrides or {})
+        with readable_bag(bag_path) as (path, recovery):
+            report = _compare(path, tolerance, overrides or {})
+        report.bag = Path(bag_path)
+        if recovery is not None:
+            report.warnings.insert(
+                0,
+                f"truncated bag ({recovery.reason}): compared up to its last complete chunk "
+                f"({recovery.messages} messages)",
+            )
+        return report
     except convert.MessageError as error:
         raise BagError(f"{bag_path}: a recorded message breaks the contract: {error}") from None
 

@@ -23,6 +23,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from uvms_analysis.analyse import analyse
 from uvms_analysis.bag import custom_data, read_messages
+from uvms_analysis.offline import DEFAULT_TOLERANCE, compare_offline
 
 REFERENCE = Path(__file__).resolve().parents[2] / "bags" / "proposed_c1"
 STEPS = 3001
@@ -236,3 +237,13 @@ def test_the_command_line_gives_one_line_per_bad_input_and_no_traceback(tmp_path
     assert any("empty: not a bag (no metadata.yaml, no .mcap file)" in line for line in errors)
     assert "truncated bag" in output
     assert (tmp_path / "out" / "killed" / "metrics.json").is_file()
+
+
+def test_offline_replay_of_a_bag_cut_under_its_metadata_compares_what_is_left(tmp_path):
+    bag = cut(tmp_path / "cut" / "bag", 0.5, keep_metadata=True)
+    report = compare_offline(bag)
+    compared = report.outputs["controller/wrench"].steps
+    assert 0.3 * STEPS < compared < 0.7 * STEPS
+    assert report.outputs["controller/wrench"].max_abs <= DEFAULT_TOLERANCE
+    assert report.warnings[0].startswith("truncated bag (")
+    assert report.bag == bag
