@@ -423,12 +423,11 @@ def _quaternion_of_rotation(value: ArrayLike, topic: str, field: str) -> NDArray
         raise MessageError(topic, field, f"expected a (3, 3) rotation, got shape {R.shape}")
     _finite(R.ravel(), topic, field)
     error = float(np.max(np.abs(R.T @ R - _EYE3)))
-    # det = (r0 × r1) · r2 without numpy.linalg's per-call overhead
-    r0, r1, r2 = R
-    det = float(np.dot(np.cross(r0, r1), r2)) if error <= ROTATION_TOLERANCE else 0.0
+    (a, b, c), (d, e, f), (g, h, i) = R.tolist()  # det by cofactors: no numpy.linalg call
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
     if error > ROTATION_TOLERANCE or det < 0.0:
         raise MessageError(
-            topic, field, f"not a rotation (|RᵀR - I| = {error:.3g}, det = {np.linalg.det(R):.6g})"
+            topic, field, f"not a rotation (|RᵀR - I| = {error:.3g}, det = {det:.6g})"
         )
     return quaternion_from_rotation(R)
 

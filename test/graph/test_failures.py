@@ -11,6 +11,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 
@@ -38,19 +39,30 @@ def _started(graph_tools, out, run):
     return graph_tools.domain_of(run_dir), run_dir
 
 
-def test_a_stalled_controller_makes_the_plant_apply_the_failsafe_and_report_stale(
-    tmp_path, graph_tools
-):
-    scenario = graph_tools.short_scenario(tmp_path / "scenarios", duration_s=12.0)
+@contextlib.contextmanager
+def _graph_run(graph_tools, tmp_path, duration_s, *options):
+    """`uvms run` of proposed_c1 on a short arc, started and probed: yields (run, run folder,
+    probe); stops the probe and the run on the way out."""
+    scenario = graph_tools.short_scenario(tmp_path / "scenarios", duration_s=duration_s)
     out = tmp_path / "out"
     run = graph_tools.start_run(
-        "--scenario", str(scenario), "--case", "proposed_c1", "--out", str(out),
-        "--mode", "realtime",
-    )  # fmt: skip
+        "--scenario", str(scenario), "--case", "proposed_c1", "--out", str(out), *options
+    )
     probe = None
     try:
         domain, run_dir = _started(graph_tools, out, run)
         probe = graph_tools.Probe(domain)
+        yield run, run_dir, probe
+    finally:
+        if probe is not None:
+            probe.close()
+        graph_tools.stop_process(run)
+
+
+def test_a_stalled_controller_makes_the_plant_apply_the_failsafe_and_report_stale(
+    tmp_path, graph_tools
+):
+    with _graph_run(graph_tools, tmp_path, 12.0, "--mode", "realtime") as (run, run_dir, probe):
         # In real time the plant's clock runs from its start: wait until the controller is in
         # charge (the plant reports "running"), then one more second.
         running_at = graph_tools.wait_for(
@@ -80,10 +92,6 @@ def test_a_stalled_controller_makes_the_plant_apply_the_failsafe_and_report_stal
             os.kill(controller, signal.SIGCONT)
         resumed_at = probe.sim_time
         _, stderr = run.communicate(timeout=120)
-    finally:
-        if probe is not None:
-            probe.close()
-        graph_tools.stop_process(run)
     assert run.returncode == 0, stderr
 
     bag = run_dir / "bag"
@@ -114,22 +122,10 @@ def test_a_node_that_dies_fails_the_run_naming_it_and_the_bag_stays_readable(
     tmp_path, graph_tools, role, log_line
 ):
     """A killed recorder leaves no summary: the runner rebuilds the bag from its chunks."""
-    scenario = graph_tools.short_scenario(tmp_path / "scenarios", duration_s=20.0)
-    out = tmp_path / "out"
-    run = graph_tools.start_run(
-        "--scenario", str(scenario), "--case", "proposed_c1", "--out", str(out)
-    )
-    probe = None
-    try:
-        domain, run_dir = _started(graph_tools, out, run)
-        probe = graph_tools.Probe(domain)
+    with _graph_run(graph_tools, tmp_path, 20.0) as (run, run_dir, probe):
         graph_tools.wait_for(lambda: probe.sim_time >= 2.0, 60, "t >= 2 s")
         os.kill(graph_tools.node_pid(run_dir, role), signal.SIGKILL)
         _, stderr = run.communicate(timeout=120)
-    finally:
-        if probe is not None:
-            probe.close()
-        graph_tools.stop_process(run)
     assert run.returncode == 1
     assert f"the {role} (uvms_{role}) was killed by SIGKILL" in stderr
     assert "its last log lines" in stderr and log_line in stderr
@@ -157,15 +153,7 @@ def test_a_recorder_paused_mid_run_still_records_every_step(tmp_path, graph_tool
     """The publishers keep PUBLISHER_DEPTH samples for a reader that has not acknowledged them:
     a recorder starved of CPU (SIGSTOP for 0.4 s, some 60 lockstep steps) catches up, and the
     bag holds every step of every topic."""
-    scenario = graph_tools.short_scenario(tmp_path / "scenarios", duration_s=10.0)
-    out = tmp_path / "out"
-    run = graph_tools.start_run(
-        "--scenario", str(scenario), "--case", "proposed_c1", "--out", str(out)
-    )
-    probe = None
-    try:
-        domain, run_dir = _started(graph_tools, out, run)
-        probe = graph_tools.Probe(domain)
+    with _graph_run(graph_tools, tmp_path, 10.0) as (run, run_dir, probe):
         graph_tools.wait_for(lambda: probe.sim_time >= 1.0, 60, "t >= 1 s")
         recorder = graph_tools.node_pid(run_dir, "recorder")
         os.kill(recorder, signal.SIGSTOP)
@@ -176,10 +164,6 @@ def test_a_recorder_paused_mid_run_still_records_every_step(tmp_path, graph_tool
             os.kill(recorder, signal.SIGCONT)
         skipped = probe.sim_time - paused_at
         _, stderr = run.communicate(timeout=120)
-    finally:
-        if probe is not None:
-            probe.close()
-        graph_tools.stop_process(run)
     assert run.returncode == 0, stderr
     assert skipped >= 0.4 - 1e-9  # the graph went on while the recorder was stopped
     with Reader(run_dir / "bag") as reader:
