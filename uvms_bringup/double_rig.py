@@ -7,6 +7,10 @@ then starts the bridge double (python -m uvms_bringup.bridge_double with the giv
 ``--duration-s``), optionally with CPU-bound background processes, waits for the double to end,
 stops the nodes with SIGINT (SIGTERM, SIGKILL after a grace period) and returns the metrics of
 uvms_analysis.realtime computed from the bag, with the controller's last /diagnostics values.
+
+A node may run elsewhere (the two-computer test: the planner in another network namespace):
+``RigSpec.wrappers`` prefixes its command (``ip netns exec <name>``), ``RigSpec.environments``
+sets variables of its environment over the rig's (its DDS profile).
 """
 
 from __future__ import annotations
@@ -33,7 +37,8 @@ EXTRA_WALL_S: Final = 60.0  # wall time beyond the double's duration before givi
 @dataclass(frozen=True)
 class RigSpec:
     """One run: the output folder (must not exist), the double's duration and options, the
-    nodes' extra parameters, background CPU hogs."""
+    nodes' extra parameters, background CPU hogs, and per node ("recorder", "planner",
+    "controller") a command prefix and environment variables."""
 
     out: Path
     duration_s: float
@@ -43,6 +48,8 @@ class RigSpec:
     scenario: str = "paper_arc"
     case: str = "proposed_c1"
     background: int = 0
+    wrappers: Mapping[str, Sequence[str]] = field(default_factory=dict)
+    environments: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
 
 
 @dataclass
@@ -110,8 +117,9 @@ def run_against_double(spec: RigSpec) -> RigResult:
         monitor = GraphMonitor(domain)
         try:
             for role in ("recorder", "planner", "controller"):
-                command = node_command(role, overrides[role])
-                processes[role] = NodeProcess(role, command, logs / f"{role}.log", env)
+                command = [*spec.wrappers.get(role, ()), *node_command(role, overrides[role])]
+                role_env = {**env, **spec.environments.get(role, {})}
+                processes[role] = NodeProcess(role, command, logs / f"{role}.log", role_env)
             _wait(
                 lambda: monitor.recorder_reports(
                     "matched", PUBLISHES["planner"] + PUBLISHES["controller"]

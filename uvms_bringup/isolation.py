@@ -14,6 +14,13 @@ external interface (seen with /proc/<pid>/net/udp); the profile already confines
 of ours, Fast DDS's builtin transports, ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET; a profile file the
 user set (FASTRTPS_DEFAULT_PROFILES_FILE) is kept.
 
+A tether (planner topside, controller beside the vehicle's drivers): :func:`tether_profile` fills
+``config/dds/tether.xml.in`` for one interface and the other computer's addresses (UDPv4 on lo
+and that interface only, unicast discovery to those peers, no multicast, no shared memory), and
+:func:`apply_tether` sets the environment that loads it (the ``external`` network with that
+profile). ``python -m uvms_bringup.isolation tether --interface IF --peer ADDRESS --out FILE``
+writes the file and prints the shell lines, for nodes started by hand on each computer.
+
 Every process that creates a ROS context must have this environment before its first rclpy.init:
 child processes get it through :func:`apply` on their environment, the current process through
 ``apply(os.environ)`` before it imports rclpy's middleware.
@@ -21,8 +28,12 @@ child processes get it through :func:`apply` on their environment, the current p
 
 from __future__ import annotations
 
-from collections.abc import MutableMapping
+import argparse
+import sys
+from collections.abc import MutableMapping, Sequence
+from ipaddress import IPv4Address
 from pathlib import Path
+from string import Template
 from typing import Final
 
 from uvms_model.paths import config_dir
@@ -34,6 +45,15 @@ NETWORKS: Final = (HOST, EXTERNAL)
 NETWORK_VARIABLE: Final = "UVMS_NETWORK"  # the choice of `uvms run --network`, for its children
 PROFILES_VARIABLE: Final = "FASTRTPS_DEFAULT_PROFILES_FILE"  # Fast DDS 2.x
 DISCOVERY_RANGE_VARIABLE: Final = "ROS_AUTOMATIC_DISCOVERY_RANGE"
+# Read by rmw_fastrtps beside a profile: unset for a tether (its peers are in the profile).
+LEAKED_VARIABLES: Final = ("ROS_LOCALHOST_ONLY", "ROS_STATIC_PEERS")
+PEER_LOCATOR: Final = (
+    "            <locator>\n"
+    "              <udpv4>\n"
+    "                <address>{}</address>\n"
+    "              </udpv4>\n"
+    "            </locator>"
+)
 
 
 class NetworkError(ValueError):
@@ -72,3 +92,76 @@ def apply(env: MutableMapping[str, str], network: str | None = None) -> str:
     elif env.get(PROFILES_VARIABLE) == str(profile):  # inherited from a host-only parent
         del env[PROFILES_VARIABLE]
     return network
+
+
+def tether_template() -> Path:
+    """The Fast DDS profile template of a tether (config/dds/tether.xml.in)."""
+    return config_dir() / "dds" / "tether.xml.in"
+
+
+def tether_profile(interface: str, peers: Sequence[str]) -> str:
+    """The Fast DDS profile (XML text) of a tether on ``interface`` to the computer at ``peers``.
+
+    ``interface`` is a network interface's name (``eth1``, at most 15 characters); ``peers`` are
+    the other computer's IPv4 addresses on the tether (one at least). 127.0.0.1 is added to the
+    initial peers, for the participants of this computer.
+    """
+    if not interface or len(interface) > 15 or any(c in interface for c in "<>&\"'/ "):
+        raise NetworkError(f"tether interface {interface!r}: expected a network interface name")
+    if not peers:
+        raise NetworkError("tether: give the other computer's address (--peer)")
+    addresses = []
+    for peer in peers:
+        try:
+            addresses.append(str(IPv4Address(peer)))
+        except ValueError:
+            raise NetworkError(f"tether peer {peer!r}: expected an IPv4 address") from None
+    locators = "\n".join(PEER_LOCATOR.format(a) for a in ("127.0.0.1", *addresses))
+    return Template(tether_template().read_text()).substitute(interface=interface, peers=locators)
+
+
+def apply_tether(env: MutableMapping[str, str], profile: Path) -> None:
+    """Set in ``env`` the variables that load the tether profile file ``profile``."""
+    for leaked in LEAKED_VARIABLES:
+        env.pop(leaked, None)
+    env[PROFILES_VARIABLE] = str(profile)
+    apply(env, EXTERNAL)  # keeps the user's profile; ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m uvms_bringup.isolation tether ...``: write a tether profile, print its env."""
+    parser = argparse.ArgumentParser(
+        prog="python -m uvms_bringup.isolation",
+        description="DDS settings of the nodes on a tether (two computers): write the Fast DDS "
+        "profile of one computer's side and print the shell lines that load it (eval them, or "
+        "put them in the nodes' environment). Run it on each computer with its own interface "
+        "and the other computer's address. Both sides also need the same ROS_DOMAIN_ID.",
+    )
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    tether = commands.add_parser("tether", help="the profile of one side of a tether")
+    tether.add_argument("--interface", required=True, help="this computer's tether interface")
+    tether.add_argument(
+        "--peer",
+        required=True,
+        action="append",
+        metavar="ADDRESS",
+        help="the other computer's IPv4 address on the tether (repeatable)",
+    )
+    tether.add_argument("--out", required=True, type=Path, help="the profile file to write")
+    args = parser.parse_args(argv)
+    try:
+        text = tether_profile(args.interface, args.peer)
+        args.out.write_text(text)
+    except (NetworkError, OSError) as error:
+        print(f"python -m uvms_bringup.isolation tether: {error}", file=sys.stderr)
+        return 2
+    env: dict[str, str] = {}
+    apply_tether(env, args.out.resolve())
+    print(f"unset {' '.join(LEAKED_VARIABLES)}")
+    for name in (PROFILES_VARIABLE, DISCOVERY_RANGE_VARIABLE, NETWORK_VARIABLE):
+        print(f"export {name}={env[name]}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -4,11 +4,16 @@ The environment under test is the runner's own (uvms_bringup.runner.graph_enviro
 ``UVMS_NETWORK`` host (the default) or external. Each case has its control: the external network
 binds 0.0.0.0 and the external interface, and is discovered from another network namespace, so
 the assertions on the host network can fail.
+
+Two computers on a tether are two network namespaces joined by a veth pair, each side with its
+tether profile (isolation.tether_profile); a third namespace hangs off the first one's other
+interface, as an office network would. These tests need root (``ip netns``) and skip without it.
 """
 
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import socket
 import subprocess
@@ -20,6 +25,7 @@ from pathlib import Path
 
 import pytest
 
+from uvms_analysis.bag import read_messages
 from uvms_bringup import isolation
 from uvms_bringup.domains import DomainLease, graph_environment
 
@@ -80,10 +86,12 @@ def off_host(sockets: list[tuple[str, int]]) -> list[tuple[str, int]]:
 
 
 @contextlib.contextmanager
-def publisher_process(env: dict[str, str]) -> Iterator[subprocess.Popen[str]]:
-    """The PUBLISHER node, running (its participant up) until the block ends."""
+def publisher_process(
+    env: dict[str, str], namespace: str | None = None
+) -> Iterator[subprocess.Popen[str]]:
+    """The PUBLISHER node (in ``namespace``), running (its participant up) until the block ends."""
     process = subprocess.Popen(
-        [sys.executable, "-c", PUBLISHER],
+        [*in_namespace(namespace), sys.executable, "-c", PUBLISHER],
         env=env,
         stdin=subprocess.DEVNULL,
         stdout=subprocess.PIPE,
@@ -98,6 +106,11 @@ def publisher_process(env: dict[str, str]) -> Iterator[subprocess.Popen[str]]:
     finally:
         process.kill()
         process.wait(10)
+
+
+def in_namespace(namespace: str | None) -> list[str]:
+    """The command prefix that runs a program in the network namespace (none: here)."""
+    return [] if namespace is None else ["ip", "netns", "exec", namespace]
 
 
 def run_environment(network: str, tmp_path: Path, domain_id: int) -> dict[str, str]:
@@ -139,14 +152,19 @@ def _ip(*args: str) -> None:
     subprocess.run(["ip", *args], check=True, capture_output=True, text=True, timeout=30)
 
 
+def _add_namespace(name: str) -> None:
+    """``ip netns add name``, or skip the test with the reason when that is not permitted."""
+    try:
+        _ip("netns", "add", name)
+    except (OSError, subprocess.CalledProcessError) as error:
+        reason = (getattr(error, "stderr", "") or str(error)).strip()
+        pytest.skip(f"cannot create a network namespace (needs root and iproute2): {reason}")
+
+
 @pytest.fixture(scope="module")
 def other_namespace() -> Iterator[str]:
     """A network namespace joined to this host by a veth link; removed at the end."""
-    try:
-        _ip("netns", "add", NAMESPACE)
-    except (OSError, subprocess.CalledProcessError) as error:
-        reason = getattr(error, "stderr", "") or str(error)
-        pytest.skip(f"cannot create a network namespace (needs root and iproute2): {reason}")
+    _add_namespace(NAMESPACE)
     try:
         _ip("link", "add", HOST_LINK, "type", "veth", "peer", "name", NAMESPACE_LINK)
         _ip("link", "set", NAMESPACE_LINK, "netns", NAMESPACE)
@@ -165,7 +183,8 @@ def other_namespace() -> Iterator[str]:
 
 
 def heard_from_namespace(namespace: str, env: dict[str, str]) -> str:
-    """What the LISTENER in ``namespace`` (Fast DDS defaults, same domain) saw of a publisher."""
+    """What the LISTENER in ``namespace`` (same domain; Fast DDS defaults, or the profile file
+    of ``env`` if not the host-only one) saw of a publisher."""
     listener_env = dict(env)
     isolation.apply(listener_env, isolation.EXTERNAL)  # the intruder uses no profile of ours
     result = subprocess.run(
@@ -193,3 +212,142 @@ def test_a_participant_in_another_network_namespace_does_not_discover_the_run(
                 print(f"{network}: {outcome[network]} ({time.monotonic() - started:.1f} s)")
     assert outcome[isolation.EXTERNAL] != "publishers 0 received 0", "the control failed"
     assert outcome[isolation.HOST] == "publishers 0 received 0"
+
+
+# --- two computers on a tether ------------------------------------------------------------------
+
+_PID = os.getpid()
+_OCTET = 1 + _PID % 250  # private addresses, one /30 per link, one set per test session
+TOPSIDE, VEHICLE, OFFICE = f"uvms_ta_{_PID}", f"uvms_tb_{_PID}", f"uvms_tc_{_PID}"
+TOPSIDE_LINK, VEHICLE_LINK = f"uvta{_PID}", f"uvtb{_PID}"  # the tether
+TOPSIDE_OFFICE_LINK, OFFICE_LINK = f"uvoa{_PID}", f"uvoc{_PID}"  # the topside's other network
+TOPSIDE_ADDRESS, VEHICLE_ADDRESS = f"10.213.{_OCTET}.1", f"10.213.{_OCTET}.2"
+TOPSIDE_OFFICE_ADDRESS, OFFICE_ADDRESS = f"10.213.{_OCTET}.5", f"10.213.{_OCTET}.6"
+
+
+def _link(a: tuple[str, str, str], b: tuple[str, str, str]) -> None:
+    """A veth pair between two namespaces: (namespace, link name, address) of each end."""
+    _ip("link", "add", a[1], "type", "veth", "peer", "name", b[1])
+    for namespace, link, address in (a, b):
+        _ip("link", "set", link, "netns", namespace)
+        _ip("-n", namespace, "addr", "add", f"{address}/30", "dev", link)
+        _ip("-n", namespace, "link", "set", link, "up")
+
+
+@pytest.fixture(scope="module")
+def tether(tmp_path_factory) -> Iterator[dict[str, Path]]:
+    """Topside and vehicle namespaces on a veth tether, an office namespace off the topside's
+    second interface; the tether profile file of each side. All removed at the end."""
+    created = []
+    try:
+        for namespace in (TOPSIDE, VEHICLE, OFFICE):
+            _add_namespace(namespace)
+            created.append(namespace)
+            _ip("-n", namespace, "link", "set", "lo", "up")
+        _link((TOPSIDE, TOPSIDE_LINK, TOPSIDE_ADDRESS), (VEHICLE, VEHICLE_LINK, VEHICLE_ADDRESS))
+        _link(
+            (TOPSIDE, TOPSIDE_OFFICE_LINK, TOPSIDE_OFFICE_ADDRESS),
+            (OFFICE, OFFICE_LINK, OFFICE_ADDRESS),
+        )
+        _ip("-n", OFFICE, "route", "add", "default", "via", TOPSIDE_OFFICE_ADDRESS)
+        folder = tmp_path_factory.mktemp("tether")
+        profiles = {TOPSIDE: folder / "topside.xml", VEHICLE: folder / "vehicle.xml"}
+        for namespace, interface, peer in (
+            (TOPSIDE, TOPSIDE_LINK, VEHICLE_ADDRESS),
+            (VEHICLE, VEHICLE_LINK, TOPSIDE_ADDRESS),
+        ):
+            profiles[namespace].write_text(isolation.tether_profile(interface, [peer]))
+        yield profiles
+    finally:
+        for namespace in created:  # deleting a namespace deletes the veth ends in it
+            with contextlib.suppress(subprocess.CalledProcessError):
+                _ip("netns", "del", namespace)
+
+
+def tether_environment(env: dict[str, str], profile: Path) -> dict[str, str]:
+    """``env`` with the tether profile ``profile`` applied."""
+    env = dict(env)
+    isolation.apply_tether(env, profile)
+    return env
+
+
+def test_the_tether_profile_binds_lo_and_the_tether_only_and_the_other_side_hears(
+    tmp_path, tether
+):
+    """The topside's publisher with its tether profile binds 127.0.0.1 and its tether address
+    only, is heard on the vehicle side, not from the office network; the control: with Fast
+    DDS's defaults the office hears it."""
+    with DomainLease() as domain_id:
+        external = run_environment(isolation.EXTERNAL, tmp_path, domain_id)
+        topside = tether_environment(external, tether[TOPSIDE])
+        vehicle = tether_environment(external, tether[VEHICLE])
+        with publisher_process(topside, TOPSIDE) as process:
+            sockets = udp_sockets(process.pid)
+            heard = {
+                VEHICLE: heard_from_namespace(VEHICLE, vehicle),
+                OFFICE: heard_from_namespace(OFFICE, external),
+            }
+        with publisher_process(external, TOPSIDE):
+            control = heard_from_namespace(OFFICE, external)
+    print(f"sockets {sockets}\nheard {heard}\ncontrol (defaults) {control}")
+    assert {address for address, _ in sockets} == {"127.0.0.1", TOPSIDE_ADDRESS}
+    publishers, received = heard[VEHICLE].split()[1::2]
+    assert publishers == "1" and int(received) >= 1, heard[VEHICLE]
+    assert heard[OFFICE] == "publishers 0 received 0"
+    assert control != "publishers 0 received 0", "the control failed"
+
+
+# The double rig (uvms_bringup.double_rig) in the vehicle namespace, spec from argv[1] (JSON).
+RIG = """
+import json, sys
+from pathlib import Path
+from uvms_bringup.double_rig import RigSpec, run_against_double
+spec = json.loads(sys.argv[1])
+result = run_against_double(RigSpec(**{**spec, "out": Path(spec["out"])}))
+print(json.dumps({"metrics": result.metrics, "controller": result.controller_status}))
+"""
+RIG_WALL_S = 600.0  # start-up, the double's duration and the shutdown, on a loaded machine [s]
+# Input timeouts [s] of both nodes: this test is about the link, and a loaded machine starves the
+# double (3123 overruns of 4000 ticks once at load 13: a 3.4 s hole in the planner's references
+# with the defaults of 0.1-0.2 s).
+TOLERANT = {"odometry_timeout_s": 0.5, "joint_states_timeout_s": 0.5}
+LINKED = 100  # at least this many periods of control (1 s of paper_arc), none without the tether
+
+
+def test_the_planner_topside_drives_the_controller_on_the_vehicle_over_the_tether(
+    tmp_path, tether
+):
+    """Planner (real time) in the topside namespace; controller, recorder and bridge double in
+    the vehicle namespace: the recorder beside the controller records the planner's references
+    and the controller's commands, which answer them (not the failsafe)."""
+    spec = {
+        "out": str(tmp_path / "run"),
+        "duration_s": 8.0,
+        "double_options": ["--odometry-rate-hz", "50", "--joint-states-rate-hz", "100"],
+        "planner": TOLERANT,
+        "controller": {**TOLERANT, "reference_timeout_s": 0.5},
+        "wrappers": {"planner": in_namespace(TOPSIDE)},
+        "environments": {"planner": {isolation.PROFILES_VARIABLE: str(tether[TOPSIDE])}},
+    }
+    env = tether_environment(dict(os.environ), tether[VEHICLE])
+    env.pop("ROS_DOMAIN_ID", None)  # the rig leases one
+    result = subprocess.run(
+        [*in_namespace(VEHICLE), sys.executable, "-c", RIG, json.dumps(spec)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=RIG_WALL_S,
+        check=False,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    report = json.loads(result.stdout.strip().splitlines()[-1])
+    print(report)
+    by_topic = read_messages(tmp_path / "run" / "bag").by_topic
+    references = by_topic.get("planner/vehicle_reference", [])
+    assert len(references) >= LINKED, "the planner's references did not cross the tether"
+    wrenches = [m.wrench for _, m in by_topic.get("controller/wrench", [])]
+    driven = [w for w in wrenches if any((w.force.x, w.force.y, w.force.z, w.torque.z))]
+    assert len(driven) >= LINKED, f"{len(driven)} of {len(wrenches)} commands are not the failsafe"
+    assert report["metrics"]["non_finite_commands"] == 0
+    assert report["metrics"]["answered_rate"] >= 0.9
+    assert int(report["controller"].get("rejected_messages", "0")) == 0
