@@ -98,7 +98,7 @@ from uvms_model.prediction import (
 from uvms_model.reference import ControlReference
 from uvms_model.state import UvmsState
 from uvms_ros import diagnostics as diag
-from uvms_ros.answers import AnswerCache, Verdict
+from uvms_ros.answers import AnswerCache, Verdict, ahead_reason
 from uvms_ros.endpoints import publisher, subscription
 from uvms_ros.inputs import LatestInput
 from uvms_ros.matching import StampMatcher, stamp_key
@@ -250,6 +250,8 @@ class ControllerNode(Node):
     def _lockstep_state(self, slot: int) -> Any:
         def callback(msg: Any) -> None:
             key = stamp_key(msg.header.stamp)
+            if not self._admitted(key):
+                return
             pair = self._state_matcher.add(slot, key, msg)
             if pair is None:
                 return
@@ -268,6 +270,8 @@ class ControllerNode(Node):
     def _lockstep_reference(self, slot: int) -> Any:
         def callback(msg: Any) -> None:
             key = stamp_key(msg.header.stamp)
+            if not self._admitted(key):
+                return
             triple = self._reference_matcher.add(slot, key, msg)
             if triple is None:
                 return
@@ -282,6 +286,17 @@ class ControllerNode(Node):
 
         return callback
 
+    def _admitted(self, key: int) -> bool:
+        """Whether a message of stamp ``key`` may join its stamp's set. One older than the last
+        answer is dropped, one too far ahead refused, both counted: their partners never come
+        (or come too late), so they would wait in the join unseen."""
+        if self._answers.older(key):
+            return False
+        if self._answers.too_far_ahead(key, self._clock_ns()):
+            self._reject(ahead_reason(key))
+            return False
+        return True
+
     def _lockstep_step(
         self, key: int, stamp: Any, state: UvmsState, reference: ControlReference
     ) -> None:
@@ -290,10 +305,7 @@ class ControllerNode(Node):
         if verdict is Verdict.REPEAT:
             self._publish(self._answers.answer)
             return
-        if verdict is Verdict.AHEAD:
-            self._reject(f"stamp t = {key / _NS:.3f} s is ahead of the run's time")
-            return
-        if verdict is Verdict.OLD:
+        if verdict is not Verdict.NEW:  # OLD, or AHEAD (not seen: refused on arrival already)
             return
         if not self._armed:
             self._answers.store(key, self._publish_tau(self._zero_tau, stamp))
@@ -566,8 +578,12 @@ class ControllerNode(Node):
             values.update(self._compute.summary("compute"))
         else:
             values["repeated_steps"] = self._answers.repeated
-            values["dropped_old_stamps"] = self._answers.old
-            values["refused_ahead_stamps"] = self._answers.ahead
+            values[diag.DROPPED_OLD] = self._answers.old
+            values[diag.REFUSED_AHEAD] = self._answers.ahead
+            values[diag.INCOMPLETE_STAMPS] = sum(
+                matcher.dropped
+                for matcher in (self._state_matcher, self._reference_matcher, self._step_matcher)
+            )
         if self._last_rejection:
             values[diag.LAST_REJECTION] = self._last_rejection
         return values

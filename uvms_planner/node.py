@@ -58,7 +58,7 @@ from msg_defs.topics import (
 from uvms_model.prediction import align_joints, extrapolate
 from uvms_model.state import UvmsState
 from uvms_ros import diagnostics as diag
-from uvms_ros.answers import AnswerCache, Verdict
+from uvms_ros.answers import AnswerCache, Verdict, ahead_reason
 from uvms_ros.endpoints import publisher, subscription
 from uvms_ros.inputs import LatestInput
 from uvms_ros.matching import StampMatcher, stamp_key
@@ -154,7 +154,12 @@ class PlannerNode(Node):
 
     def _lockstep_input(self, slot: int) -> Any:
         def callback(msg: Any) -> None:
-            pair = self._state_matcher.add(slot, stamp_key(msg.header.stamp), msg)
+            key = stamp_key(msg.header.stamp)
+            if self._answers.too_far_ahead(key, self._clock_ns()):
+                # before the join: its partner never comes, so it would wait there unseen
+                self._reject(ahead_reason(key))
+                return
+            pair = self._state_matcher.add(slot, key, msg)
             if pair is not None:
                 self._lockstep_state(pair[0], pair[1])
 
@@ -175,10 +180,7 @@ class PlannerNode(Node):
             for pub, msg in zip(self._answer_pubs, self._answers.answer, strict=False):
                 pub.publish(msg)
             return
-        if verdict is Verdict.AHEAD:
-            self._reject(f"stamp t = {key / _NS:.3f} s is ahead of the run's time")
-            return
-        if verdict is Verdict.OLD:
+        if verdict is not Verdict.NEW:  # OLD, or AHEAD (not seen: refused on arrival already)
             return
         answer = self._step(key, stamp, measured, None)
         if answer:
@@ -328,8 +330,9 @@ class PlannerNode(Node):
             values.update(self._loop.summary())
         else:
             values["repeated_states"] = self._answers.repeated
-            values["dropped_old_stamps"] = self._answers.old
-            values["refused_ahead_stamps"] = self._answers.ahead
+            values[diag.DROPPED_OLD] = self._answers.old
+            values[diag.REFUSED_AHEAD] = self._answers.ahead
+            values[diag.INCOMPLETE_STAMPS] = self._state_matcher.dropped
         if self._last_rejection:
             values[diag.LAST_REJECTION] = self._last_rejection
         return values

@@ -40,21 +40,35 @@ class AnswerCache:
     def classify(self, key: int, now_ns: int | None = None) -> Verdict:
         """The verdict on a stamp (and its count for REPEAT, OLD and AHEAD); ``now_ns`` is the
         node's clock, None where it says nothing (sim time before the first /clock)."""
-        if now_ns is not None and key > now_ns + self.max_ahead_ns:
-            self.ahead += 1
+        if self.too_far_ahead(key, now_ns):
             return Verdict.AHEAD
         if self.key is None:
             return Verdict.NEW
         if key == self.key:
             self.repeated += 1
             return Verdict.REPEAT
-        if key < self.key:
-            self.old += 1
+        if self.older(key):
             return Verdict.OLD
-        if key - self.key > self.max_ahead_ns:
-            self.ahead += 1
-            return Verdict.AHEAD
         return Verdict.NEW
+
+    def older(self, key: int) -> bool:
+        """Whether a stamp is older than the last answered one, counted if so (a node may ask
+        this too of each message as it arrives: it will never be answered)."""
+        old = self.key is not None and key < self.key
+        self.old += old
+        return old
+
+    def too_far_ahead(self, key: int, now_ns: int | None = None) -> bool:
+        """Whether a stamp is too far ahead (of ``now_ns`` or of the last answer), counted if so.
+
+        A node asks this of each message as it arrives, before joining it with the others of its
+        stamp: a wild stamp whose partners never come would otherwise wait in the join unseen.
+        """
+        far = (now_ns is not None and key > now_ns + self.max_ahead_ns) or (
+            self.key is not None and key - self.key > self.max_ahead_ns
+        )
+        self.ahead += far
+        return far
 
     def store(self, key: int, answer: tuple[Any, ...]) -> None:
         """The answer published for ``key``."""
@@ -63,3 +77,8 @@ class AnswerCache:
     def reset(self) -> None:
         """Forget the answered stamp (a backward jump of /clock: a new run)."""
         self.key, self.answer = None, ()
+
+
+def ahead_reason(key: int) -> str:
+    """The one-line reason given for refusing a message stamped ``key`` [ns] as too far ahead."""
+    return f"stamp t = {key / 1e9:.3f} s is ahead of the run's time"

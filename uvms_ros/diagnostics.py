@@ -50,6 +50,14 @@ FAILSAFE_COUNT: Final = "failsafe_periods"  # periods on the failsafe since star
 STEP_JITTER_P99: Final = "step_jitter_p99_s"  # real time: p99 |tick period - plant step| [s]
 STEP_OVERRUNS: Final = "step_overruns"  # real time: plant ticks skipped after a late one
 INPUT_AGE: Final = "input_age_s"  # wall time since the last input [s]
+# lockstep, planner and controller: input messages refused on arrival, their stamp too far ahead
+# of the clock or of the last answer (also counted in REJECTED)
+REFUSED_AHEAD: Final = "refused_ahead_stamps"
+# lockstep: inputs older than the last answer, dropped (the controller counts each message on
+# arrival; the planner checks a state's validity first and counts the states)
+DROPPED_OLD: Final = "dropped_old_stamps"
+# lockstep: stamps dropped by the join (uvms_ros.matching) before all their messages came
+INCOMPLETE_STAMPS: Final = "incomplete_stamps"
 # controller: the fewest readers matched by any of its command publishers (the writer's side of
 # the match; the runner waits for the recorder there before the first step)
 COMMAND_READERS: Final = "command_readers"

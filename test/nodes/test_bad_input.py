@@ -72,6 +72,13 @@ class Feeder(Node):
             self.pubs[name].publish(msg)
 
 
+def reported(listener: Any, node: str, expected: dict[str, str]) -> bool:
+    """Whether the node's last status holds these values (keys of uvms_ros.diagnostics)."""
+    status = listener.last_status(node)
+    values = diag.status_values(status) if status is not None else {}
+    return all(values.get(key) == value for key, value in expected.items())
+
+
 def rejected(listener: Any, node: str) -> bool:
     status = listener.last_status(node)
     return status is not None and int(diag.status_values(status)[diag.REJECTED]) >= 1
@@ -128,9 +135,8 @@ def test_nan_odometry_is_rejected_counted_reported_and_never_published(
     assert len(listener.by_stamp("controller/wrench")) == 1
 
 
-def test_nan_reference_to_the_controller_is_rejected(ros: Any) -> None:
-    scenario = load_scenario(scenario_path("paper_arc"))
-    joints = scenario.description.arm_joints
+def armed_controller(ros: Any) -> tuple[Any, Feeder]:
+    """A listener of controller/wrench and a feeder, matched with an armed lockstep controller."""
     listener = ros.listen("controller/wrench")
     ros.add(
         ControllerNode(
@@ -139,6 +145,13 @@ def test_nan_reference_to_the_controller_is_rejected(ros: Any) -> None:
     )
     feeder = ros.add(Feeder(context=ros.context))
     ros.spin_until(lambda: feeder.ready(1), 10.0, "the controller to subscribe")
+    return listener, feeder
+
+
+def test_nan_reference_to_the_controller_is_rejected(ros: Any) -> None:
+    scenario = load_scenario(scenario_path("paper_arc"))
+    joints = scenario.description.arm_joints
+    listener, feeder = armed_controller(ros)
 
     planner = planner_from_parameters(scenario, ros_parameters("uvms_planner"))
     reference = planner.update(0.0, scenario.initial_state)
@@ -219,10 +232,57 @@ def test_a_forged_state_far_ahead_is_refused_and_never_latches_the_lockstep_plan
         send(k * 0.01)
     ros.spin_until(lambda: len(listener.by_stamp("planner/ee_reference")) == 4, 5.0, "steps 1-3")
     assert 1000 * 10**9 not in listener.by_stamp("planner/ee_reference")
-    ros.spin_until(lambda: rejected(listener, "uvms_planner"), 5.0, "the refusal reported")
+    both = {diag.REFUSED_AHEAD: "2", diag.REJECTED: "2"}  # each of the two messages
+    ros.spin_until(lambda: reported(listener, "uvms_planner", both), 5.0, "the refusals")
     report = diag.status_values(listener.last_status("uvms_planner"))
-    assert report["refused_ahead_stamps"] == "1"
     assert "ahead" in report[diag.LAST_REJECTION]
+
+
+def test_the_lockstep_controller_counts_every_message_its_join_refuses_or_drops(
+    ros: Any,
+) -> None:
+    """Issue 11: a forged state stamped 1000 s ahead waited in the controller's join for
+    references that never came, uncounted; so did a lone half of a state."""
+    scenario = load_scenario(scenario_path("paper_arc"))
+    joints = scenario.description.arm_joints
+    planner = planner_from_parameters(scenario, ros_parameters("uvms_planner"))
+    listener, feeder = armed_controller(ros)
+
+    def state(t: float) -> list[tuple[str, Any]]:
+        messages = state_to_messages(scenario.initial_state, joints, t)
+        return list(zip((ODOMETRY.name, JOINT_STATES.name), messages, strict=True))
+
+    def step(t: float) -> None:
+        reference = planner.update(t, scenario.initial_state).reference
+        references = reference_to_messages(reference, joints, t)
+        names = (VEHICLE_REFERENCE.name, JOINT_REFERENCE.name, EE_REFERENCE.name)
+        feeder.send(*state(t), *zip(names, references, strict=True))
+
+    def answered() -> dict[int, Any]:
+        return listener.by_stamp("controller/wrench")
+
+    step(0.0)
+    ros.spin_until(lambda: len(answered()) == 1, 5.0, "step 0 answered")
+    feeder.send(*state(1000.0))  # forged: odometry and joint_states 1000 s ahead
+    for k in (1, 2):
+        step(k * 0.01)
+    feeder.send(state(0.03)[0])  # a lone odometry: its joint_states is lost
+    step(0.04)
+    ros.spin_until(lambda: len(answered()) == 4, 5.0, "steps 1, 2 and 4 answered")
+    step(0.01)  # a whole set older than the last answer
+    counts = {
+        diag.REFUSED_AHEAD: "2",  # the forged odometry and joint_states
+        diag.REJECTED: "2",
+        diag.INCOMPLETE_STAMPS: "1",  # t = 0.03 s
+        diag.DROPPED_OLD: "5",  # the five messages of t = 0.01 s, the second time
+    }
+    ros.spin_until(
+        lambda: reported(listener, "uvms_controller", counts), 5.0, "the counts reported"
+    )
+    assert sorted(answered()) == [0, 10**7, 2 * 10**7, 4 * 10**7]
+    assert (
+        "ahead" in diag.status_values(listener.last_status("uvms_controller"))[diag.LAST_REJECTION]
+    )
 
 
 def test_a_backward_jump_of_the_clock_restarts_the_lockstep_planner(ros: Any) -> None:

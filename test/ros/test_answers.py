@@ -2,7 +2,7 @@
 
 import pytest
 
-from uvms_ros.answers import AnswerCache, Verdict
+from uvms_ros.answers import AnswerCache, Verdict, ahead_reason
 
 DT = 10_000_000  # 10 ms [ns]
 
@@ -41,3 +41,14 @@ def test_reset_starts_again_from_nothing() -> None:
     assert cache.classify(0) is Verdict.NEW and cache.answer == ()
     with pytest.raises(ValueError):
         AnswerCache(max_ahead_ns=0)
+
+
+def test_each_message_can_be_sorted_out_on_arrival_and_is_counted() -> None:
+    cache = AnswerCache(max_ahead_ns=3 * DT)
+    assert not cache.older(0) and not cache.too_far_ahead(10**12)  # nothing answered yet
+    assert cache.too_far_ahead(10**12, now_ns=0)
+    cache.store(5 * DT, ("step 5",))
+    assert cache.older(4 * DT) and not cache.older(5 * DT)
+    assert cache.too_far_ahead(9 * DT) and not cache.too_far_ahead(8 * DT)
+    assert (cache.old, cache.ahead) == (1, 2)
+    assert ahead_reason(1000 * 1_000_000_000) == "stamp t = 1000.000 s is ahead of the run's time"
