@@ -26,10 +26,9 @@ from typing import IO, Any
 
 from .bag import BagError
 from .compare import comparison
-from .contract import contract_warnings
 from .figures import plot_comparison, plot_run
 from .metrics import RunRecord
-from .run_record import metrics_of_run, read_run
+from .run_record import read_run, report_of_run
 from .salvage import Recovery, readable_bag
 from .series import figure_series
 
@@ -42,9 +41,7 @@ def analyse(bags: Sequence[Path], out: Path | None, stream: IO[str] | None = Non
         try:
             with readable_bag(bag) as (path, recovery):
                 record, extras = read_run(path)
-                m = metrics_of_run(record, extras)
-                m["contract"] = extras["contract"]
-                warnings = [*extras.get("warnings", []), *contract_warnings(m["contract"])]
+                m, warnings = report_of_run(record, extras)
                 if recovery is not None:
                     m["truncated"] = truncation_warning(recovery, record, extras)
                     warnings.insert(0, m["truncated"])

@@ -61,7 +61,7 @@ from .bag import (
     recorded_namespace,
     scenario_of_bag,
 )
-from .contract import check_messages, extra_publishers, node_rejections
+from .contract import check_messages, contract_warnings, extra_publishers, node_rejections
 from .metrics import RunRecord, compute_metrics
 
 # Keys a plant may report its missed (timed-out) lockstep steps under, in its /diagnostics values.
@@ -326,3 +326,14 @@ def metrics_of_run(record: RunRecord, extras: Mapping[str, Any]) -> dict[str, An
     metrics["ee_pose_source"] = extras["ee_pose_source"]
     metrics["git_revision"] = extras["git_revision"]
     return metrics
+
+
+def report_of_run(
+    record: RunRecord, extras: Mapping[str, Any]
+) -> tuple[dict[str, Any], list[str]]:
+    """What `uvms analyse` and `uvms run` write to metrics.json and warn about: the
+    :func:`metrics_of_run` plus ``contract`` (what did not meet the topic contract,
+    uvms_analysis.contract), and the warnings (read_run's, then one per contract problem)."""
+    metrics = metrics_of_run(record, extras)
+    metrics["contract"] = extras["contract"]
+    return metrics, [*extras.get("warnings", []), *contract_warnings(metrics["contract"])]

@@ -9,8 +9,10 @@ case runs in ``<out>/<case>/``:
   (ROS_LOG_DIR);
 * ``parameters.yaml``: every parameter of the three nodes as they reported them at start-up
   (also stored in the bag);
-* ``metrics.json``: uvms_analysis.run_record.metrics_from_bag of the bag, plus ``real_time_factor``
-  (simulated over wall time, measured on /clock from the first step to the end of the run),
+* ``metrics.json``: what `uvms analyse` writes of the bag (uvms_analysis.run_record.report_of_run:
+  the metrics of metrics_from_bag and ``contract``, whose problems are warnings), plus
+  ``real_time_factor`` (simulated over wall time, measured on /clock from the first step to the
+  end of the run),
   ``wall_time_s`` (the scenario's duration over it: the stepping, without the start-up),
   ``mode``, ``domain_id``.
 
@@ -346,10 +348,11 @@ class _Run:
                 outcome.error += " (rebuilt from the killed recorder's complete chunks)"
             return outcome
         try:
-            outcome.metrics = self._metrics(bag)
+            outcome.metrics, analysis_warnings = self._metrics(bag)
         except Exception as error:  # BagError, MessageError: the bag lacks what a run needs
             outcome.error = f"{spec.case}: cannot compute the metrics from {bag}: {error}"
             return outcome
+        outcome.warnings += [f"{spec.case}: {warning}" for warning in analysis_warnings]
         incomplete = outcome.metrics.get("incomplete_steps")
         if spec.mode == "lockstep" and incomplete:
             outcome.warnings.append(
@@ -505,10 +508,12 @@ class _Run:
         recover_bag(bag, custom)
         return True
 
-    def _metrics(self, bag: Path) -> dict[str, Any]:
-        from uvms_analysis.run_record import metrics_from_bag
+    def _metrics(self, bag: Path) -> tuple[dict[str, Any], list[str]]:
+        """The metrics of the bag as `uvms analyse` gives them (``contract`` included) plus the
+        runner's own, and the analysis' warnings."""
+        from uvms_analysis.run_record import read_run, report_of_run
 
-        metrics = metrics_from_bag(bag)
+        metrics, warnings = report_of_run(*read_run(bag))
         metrics["case"] = self.spec.case
         metrics["scenario"] = metrics.get("scenario") or self.spec.scenario_name
         rtf = self.monitor.real_time_factor() if self.monitor is not None else None
@@ -516,7 +521,7 @@ class _Run:
         metrics["wall_time_s"] = self.spec.duration_s / rtf if rtf else None
         metrics["mode"] = self.spec.mode
         metrics["domain_id"] = self.domain_id
-        return metrics
+        return metrics, warnings
 
 
 def to_json(data: Any) -> str:
