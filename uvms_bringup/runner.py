@@ -45,6 +45,13 @@ after the grace period gets SIGTERM, then SIGKILL. A node that exits earlier, a 
 aborts, a timeout or Ctrl-C stops everything the same way, and the run fails with the node's name
 and its last log lines; the bag stays readable (a killed recorder's bag is rebuilt from its
 complete chunks, uvms_analysis.salvage.recover_bag).
+
+The runner's own files (logs/runner.log, parameters.yaml, metrics.json, comparison.json) on a
+full disk or a lost folder: the run fails (exit 1) with one line naming the file, after the nodes
+are stopped in order; what was recorded is kept and a second line says where (a complete bag
+whose metrics.json could not be written is named on the same line, for `uvms analyse`). A
+half-written file is removed, and a run that fails before any node started leaves no run folder
+to block its rerun.
 """
 
 from __future__ import annotations
@@ -52,6 +59,7 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import shutil
 import signal
 import sys
 import threading
@@ -216,11 +224,19 @@ class _Run:
         self._reads: dict[str, ParameterRead] = {}
         self.started_wall = time.monotonic()
         self._runner_log = self.logs / "runner.log"
+        self._log_failure: str | None = None  # the first failed write of runner.log
 
     def note(self, text: str) -> None:
-        """A line in logs/runner.log: wall seconds since the start, then the text."""
-        with self._runner_log.open("a") as log:
-            log.write(f"{time.monotonic() - self.started_wall:8.3f} s  {text}\n")
+        """A line in logs/runner.log: wall seconds since the start, then the text.
+
+        A failed write (a full disk) is kept, not raised: the run fails with it at the next check
+        (:meth:`check_interrupt`), and the nodes are still stopped in order."""
+        try:
+            with self._runner_log.open("a") as log:
+                log.write(f"{time.monotonic() - self.started_wall:8.3f} s  {text}\n")
+        except OSError as error:
+            if self._log_failure is None:
+                self._log_failure = f"{self.spec.case}: {_cannot_write(self._runner_log, error)}"
 
     def recorded(self, topics: Iterable[Topic]) -> tuple[Topic, ...]:
         """Those of ``topics`` the recorder records (its ``topics`` parameter; default: all).
@@ -233,7 +249,7 @@ class _Run:
     def start(self, role: str) -> NodeProcess:
         if role == "composed":
             overrides = self.logs / "composed_overrides.json"
-            overrides.write_text(json.dumps(self.overrides, indent=1))
+            write_file(overrides, json.dumps(self.overrides, indent=1))
             command = [sys.executable, "-m", "uvms_bringup.guard", MODULES[role], str(overrides)]
         else:
             command = node_command(role, self.overrides[role])
@@ -271,8 +287,11 @@ class _Run:
             time.sleep(0.02)
 
     def check_interrupt(self) -> None:
+        """KeyboardInterrupt on a stop request; RunError once runner.log could not be written."""
         if self.stop_event.is_set():
             raise KeyboardInterrupt
+        if self._log_failure is not None:
+            raise RunError(self._log_failure)
 
     def read_parameters(self, roles: Sequence[str]) -> None:
         """Start asking the nodes for their parameters (the truth, for parameters.yaml)."""
@@ -299,18 +318,19 @@ class _Run:
 
     def _write_parameters(self) -> None:
         text = yaml.safe_dump(self.parameters, sort_keys=False)
-        (self.spec.run_dir / "parameters.yaml").write_text(text)
+        write_file(self.spec.run_dir / "parameters.yaml", text)
 
     def execute(self) -> RunOutcome:
         spec = self.spec
         outcome = RunOutcome(spec.case, spec.run_dir)
-        if spec.run_dir.exists() and any(spec.run_dir.iterdir()):
+        existed = spec.run_dir.exists()
+        if existed and any(spec.run_dir.iterdir()):
             outcome.error = (
                 f"{spec.case}: {spec.run_dir} exists and is not empty (not overwriting)"
             )
             return outcome
-        self.logs.mkdir(parents=True, exist_ok=True)
         try:
+            self.logs.mkdir(parents=True, exist_ok=True)
             self.monitor = GraphMonitor(self.domain_id)
             if spec.composed:
                 self._run_composed()
@@ -321,14 +341,22 @@ class _Run:
             outcome.error = f"{spec.case}: interrupted at t = {self._sim_time():.2f} s"
         except RunError as error:
             outcome.error = str(error)
+        except OSError as error:  # one of the runner's own files (a full disk, a lost folder)
+            outcome.error = f"{spec.case}: {_os_problem(error)}"
         finally:
             outcome.warnings += self._stop_all()
             if self.monitor is not None:
                 self.monitor.close()
+        outcome.error = outcome.error or self._log_failure
         bag = spec.run_dir / "bag"
         if not bag.is_dir():
             if outcome.error is None:
                 outcome.error = f"{spec.case}: the recorder left no bag in {bag}"
+            if not self.processes:  # nothing ran, nothing to keep: a rerun is not blocked
+                shutil.rmtree(spec.run_dir, ignore_errors=True)
+                if existed:  # it was empty: left as it was
+                    spec.run_dir.mkdir(exist_ok=True)
+                outcome.error += f" (nothing kept in {spec.run_dir})"
             return outcome
         try:
             recovered = self._make_bag_readable(bag)
@@ -359,7 +387,13 @@ class _Run:
                 f"{spec.case}: {incomplete} steps lack a recorded message and are left out of "
                 "the metrics (see uvms_analysis.run_record.read_run's 'missing')"
             )
-        (spec.run_dir / "metrics.json").write_text(to_json(outcome.metrics))
+        try:
+            write_file(spec.run_dir / "metrics.json", to_json(outcome.metrics))
+        except OSError as error:
+            outcome.error = (
+                f"{spec.case}: {_os_problem(error)}; the run "
+                f"is complete in its bag {bag} (`uvms analyse {bag}` writes the metrics)"
+            )
         return outcome
 
     def _sim_time(self) -> float:
@@ -524,6 +558,26 @@ class _Run:
         return metrics, warnings
 
 
+def write_file(path: Path, text: str) -> None:
+    """Write one of the runner's own files; an OSError (a full disk) names the file, and the
+    half-written file is removed (it would pass for the whole)."""
+    try:
+        path.write_text(text)
+    except OSError as error:
+        with contextlib.suppress(OSError):
+            path.unlink(missing_ok=True)
+        raise OSError(error.errno, error.strerror or str(error), str(path)) from None
+
+
+def _cannot_write(path: Path, error: OSError) -> str:
+    return f"cannot write {path}: {error.strerror or error}"
+
+
+def _os_problem(error: OSError) -> str:
+    """One line of an OSError of the runner's own files (the file, when it is known)."""
+    return _cannot_write(Path(error.filename), error) if error.filename else str(error)
+
+
 def to_json(data: Any) -> str:
     def plain(value: Any) -> Any:
         if isinstance(value, float) and not math.isfinite(value):
@@ -626,6 +680,7 @@ def run_cases(
     stop = threading.Event()
     progress = Progress(stream)
     outcomes: list[RunOutcome] = []
+    failed = False
     with stop_on_signals(stop):
         if jobs <= 1 or len(specs) == 1:
             for spec in specs:
@@ -642,11 +697,18 @@ def run_cases(
             {o.case: o.metrics for o in outcomes if o.metrics is not None},
             {o.case: o.error for o in outcomes if o.error is not None},
         )
-        (out / "comparison.json").write_text(to_json(comparison))
-        print(f"comparison: {out / 'comparison.json'}", file=stream)
+        target = out / "comparison.json"
+        try:
+            write_file(target, to_json(comparison))
+        except OSError as error:
+            print(f"uvms run: FAILED {_os_problem(error)}", file=stream)
+            failed = True
+        else:
+            print(f"comparison: {target}", file=stream)
     if any(outcome.interrupted for outcome in outcomes) or stop.is_set():
         return EXIT_INTERRUPTED
-    return EXIT_FAILED if any(o.error for o in outcomes) or len(outcomes) < len(specs) else 0
+    failed = failed or any(o.error for o in outcomes) or len(outcomes) < len(specs)
+    return EXIT_FAILED if failed else 0
 
 
 def _reported(outcome: RunOutcome, progress: Progress, stream: IO[str]) -> RunOutcome:
