@@ -135,14 +135,12 @@ def test_nan_odometry_is_rejected_counted_reported_and_never_published(
     assert len(listener.by_stamp("controller/wrench")) == 1
 
 
-def armed_controller(ros: Any) -> tuple[Any, Feeder]:
-    """A listener of controller/wrench and a feeder, matched with an armed lockstep controller."""
+def armed_controller(ros: Any, *parameters: Parameter) -> tuple[Any, Feeder]:
+    """A listener of controller/wrench and a feeder, matched with an armed lockstep controller
+    (given these parameters too)."""
     listener = ros.listen("controller/wrench")
-    ros.add(
-        ControllerNode(
-            context=ros.context, parameter_overrides=[Parameter("auto_arm", value=True)]
-        )
-    )
+    overrides = [Parameter("auto_arm", value=True), *parameters]
+    ros.add(ControllerNode(context=ros.context, parameter_overrides=overrides))
     feeder = ros.add(Feeder(context=ros.context))
     ros.spin_until(lambda: feeder.ready(1), 10.0, "the controller to subscribe")
     return listener, feeder
@@ -238,25 +236,39 @@ def test_a_forged_state_far_ahead_is_refused_and_never_latches_the_lockstep_plan
     assert "ahead" in report[diag.LAST_REJECTION]
 
 
+def controller_inputs(scenario: Any, planner: Any, t: float) -> list[tuple[str, Any]]:
+    """The controller's five inputs of stamp t: the scenario's initial state, and the reference
+    ``planner`` gives for it (odometry, joint_states, then the three references)."""
+    joints = scenario.description.arm_joints
+    reference = planner.update(t, scenario.initial_state).reference
+    names = (
+        ODOMETRY.name,
+        JOINT_STATES.name,
+        VEHICLE_REFERENCE.name,
+        JOINT_REFERENCE.name,
+        EE_REFERENCE.name,
+    )
+    messages = (
+        *state_to_messages(scenario.initial_state, joints, t),
+        *reference_to_messages(reference, joints, t),
+    )
+    return list(zip(names, messages, strict=True))
+
+
 def test_the_lockstep_controller_counts_every_message_its_join_refuses_or_drops(
     ros: Any,
 ) -> None:
     """Issue 11: a forged state stamped 1000 s ahead waited in the controller's join for
     references that never came, uncounted; so did a lone half of a state."""
     scenario = load_scenario(scenario_path("paper_arc"))
-    joints = scenario.description.arm_joints
     planner = planner_from_parameters(scenario, ros_parameters("uvms_planner"))
     listener, feeder = armed_controller(ros)
 
     def state(t: float) -> list[tuple[str, Any]]:
-        messages = state_to_messages(scenario.initial_state, joints, t)
-        return list(zip((ODOMETRY.name, JOINT_STATES.name), messages, strict=True))
+        return controller_inputs(scenario, planner, t)[:2]
 
     def step(t: float) -> None:
-        reference = planner.update(t, scenario.initial_state).reference
-        references = reference_to_messages(reference, joints, t)
-        names = (VEHICLE_REFERENCE.name, JOINT_REFERENCE.name, EE_REFERENCE.name)
-        feeder.send(*state(t), *zip(names, references, strict=True))
+        feeder.send(*controller_inputs(scenario, planner, t))
 
     def answered() -> dict[int, Any]:
         return listener.by_stamp("controller/wrench")
@@ -316,3 +328,29 @@ def test_a_backward_jump_of_the_clock_restarts_the_lockstep_planner(ros: Any) ->
     ros.spin_until(lambda: len(listener.by_stamp("planner/ee_reference")) == 2, 5.0, "run 1")
     step(0.0)  # the clock jumps back: a new run starts at t = 0
     ros.spin_until(lambda: 0 in listener.by_stamp("planner/ee_reference"), 5.0, "run 2's step 0")
+
+
+def test_a_backward_jump_of_the_clock_restarts_the_lockstep_controller(ros: Any) -> None:
+    """As the planner: after /clock goes back to 0 (a new run), the controller answers t = 0
+    again instead of dropping it as older than its last answer."""
+    scenario = load_scenario(scenario_path("paper_arc"))
+    planner = planner_from_parameters(scenario, ros_parameters("uvms_planner"))
+    listener, feeder = armed_controller(ros, Parameter("use_sim_time", value=True))
+    clock = publisher(feeder, CLOCK)
+    ros.spin_until(lambda: clock.get_subscription_count() >= 1, 10.0, "the controller's /clock")
+    (controller,) = [node for node in ros.nodes if isinstance(node, ControllerNode)]
+
+    def step(t: float) -> None:
+        clock.publish(clock_msg(t))
+        ros.spin_until(
+            lambda: controller.get_clock().now().nanoseconds == round(t * 1e9),
+            5.0,
+            f"the controller's clock at {t} s",
+        )
+        feeder.send(*controller_inputs(scenario, planner, t))
+
+    for t in (10.0, 10.01):
+        step(t)
+    ros.spin_until(lambda: len(listener.by_stamp("controller/wrench")) == 2, 5.0, "run 1")
+    step(0.0)  # the clock jumps back: a new run starts at t = 0
+    ros.spin_until(lambda: 0 in listener.by_stamp("controller/wrench"), 5.0, "run 2's step 0")
