@@ -72,6 +72,13 @@ class Feeder(Node):
             self.pubs[name].publish(msg)
 
 
+def reported(listener: Any, node: str, expected: dict[str, str]) -> bool:
+    """Whether the node's last status holds these values (keys of uvms_ros.diagnostics)."""
+    status = listener.last_status(node)
+    values = diag.status_values(status) if status is not None else {}
+    return all(values.get(key) == value for key, value in expected.items())
+
+
 def rejected(listener: Any, node: str) -> bool:
     status = listener.last_status(node)
     return status is not None and int(diag.status_values(status)[diag.REJECTED]) >= 1
@@ -128,17 +135,21 @@ def test_nan_odometry_is_rejected_counted_reported_and_never_published(
     assert len(listener.by_stamp("controller/wrench")) == 1
 
 
+def armed_controller(ros: Any, *parameters: Parameter) -> tuple[Any, Feeder]:
+    """A listener of controller/wrench and a feeder, matched with an armed lockstep controller
+    (given these parameters too)."""
+    listener = ros.listen("controller/wrench")
+    overrides = [Parameter("auto_arm", value=True), *parameters]
+    ros.add(ControllerNode(context=ros.context, parameter_overrides=overrides))
+    feeder = ros.add(Feeder(context=ros.context))
+    ros.spin_until(lambda: feeder.ready(1), 10.0, "the controller to subscribe")
+    return listener, feeder
+
+
 def test_nan_reference_to_the_controller_is_rejected(ros: Any) -> None:
     scenario = load_scenario(scenario_path("paper_arc"))
     joints = scenario.description.arm_joints
-    listener = ros.listen("controller/wrench")
-    ros.add(
-        ControllerNode(
-            context=ros.context, parameter_overrides=[Parameter("auto_arm", value=True)]
-        )
-    )
-    feeder = ros.add(Feeder(context=ros.context))
-    ros.spin_until(lambda: feeder.ready(1), 10.0, "the controller to subscribe")
+    listener, feeder = armed_controller(ros)
 
     planner = planner_from_parameters(scenario, ros_parameters("uvms_planner"))
     reference = planner.update(0.0, scenario.initial_state)
@@ -219,10 +230,71 @@ def test_a_forged_state_far_ahead_is_refused_and_never_latches_the_lockstep_plan
         send(k * 0.01)
     ros.spin_until(lambda: len(listener.by_stamp("planner/ee_reference")) == 4, 5.0, "steps 1-3")
     assert 1000 * 10**9 not in listener.by_stamp("planner/ee_reference")
-    ros.spin_until(lambda: rejected(listener, "uvms_planner"), 5.0, "the refusal reported")
+    both = {diag.REFUSED_AHEAD: "2", diag.REJECTED: "2"}  # each of the two messages
+    ros.spin_until(lambda: reported(listener, "uvms_planner", both), 5.0, "the refusals")
     report = diag.status_values(listener.last_status("uvms_planner"))
-    assert report["refused_ahead_stamps"] == "1"
     assert "ahead" in report[diag.LAST_REJECTION]
+
+
+def controller_inputs(scenario: Any, planner: Any, t: float) -> list[tuple[str, Any]]:
+    """The controller's five inputs of stamp t: the scenario's initial state, and the reference
+    ``planner`` gives for it (odometry, joint_states, then the three references)."""
+    joints = scenario.description.arm_joints
+    reference = planner.update(t, scenario.initial_state).reference
+    names = (
+        ODOMETRY.name,
+        JOINT_STATES.name,
+        VEHICLE_REFERENCE.name,
+        JOINT_REFERENCE.name,
+        EE_REFERENCE.name,
+    )
+    messages = (
+        *state_to_messages(scenario.initial_state, joints, t),
+        *reference_to_messages(reference, joints, t),
+    )
+    return list(zip(names, messages, strict=True))
+
+
+def test_the_lockstep_controller_counts_every_message_its_join_refuses_or_drops(
+    ros: Any,
+) -> None:
+    """Issue 11: a forged state stamped 1000 s ahead waited in the controller's join for
+    references that never came, uncounted; so did a lone half of a state."""
+    scenario = load_scenario(scenario_path("paper_arc"))
+    planner = planner_from_parameters(scenario, ros_parameters("uvms_planner"))
+    listener, feeder = armed_controller(ros)
+
+    def state(t: float) -> list[tuple[str, Any]]:
+        return controller_inputs(scenario, planner, t)[:2]
+
+    def step(t: float) -> None:
+        feeder.send(*controller_inputs(scenario, planner, t))
+
+    def answered() -> dict[int, Any]:
+        return listener.by_stamp("controller/wrench")
+
+    step(0.0)
+    ros.spin_until(lambda: len(answered()) == 1, 5.0, "step 0 answered")
+    feeder.send(*state(1000.0))  # forged: odometry and joint_states 1000 s ahead
+    for k in (1, 2):
+        step(k * 0.01)
+    feeder.send(state(0.03)[0])  # a lone odometry: its joint_states is lost
+    step(0.04)
+    ros.spin_until(lambda: len(answered()) == 4, 5.0, "steps 1, 2 and 4 answered")
+    step(0.01)  # a whole set older than the last answer
+    counts = {
+        diag.REFUSED_AHEAD: "2",  # the forged odometry and joint_states
+        diag.REJECTED: "2",
+        diag.INCOMPLETE_STAMPS: "1",  # t = 0.03 s
+        diag.DROPPED_OLD: "5",  # the five messages of t = 0.01 s, the second time
+    }
+    ros.spin_until(
+        lambda: reported(listener, "uvms_controller", counts), 5.0, "the counts reported"
+    )
+    assert sorted(answered()) == [0, 10**7, 2 * 10**7, 4 * 10**7]
+    assert (
+        "ahead" in diag.status_values(listener.last_status("uvms_controller"))[diag.LAST_REJECTION]
+    )
 
 
 def test_a_backward_jump_of_the_clock_restarts_the_lockstep_planner(ros: Any) -> None:
@@ -256,3 +328,29 @@ def test_a_backward_jump_of_the_clock_restarts_the_lockstep_planner(ros: Any) ->
     ros.spin_until(lambda: len(listener.by_stamp("planner/ee_reference")) == 2, 5.0, "run 1")
     step(0.0)  # the clock jumps back: a new run starts at t = 0
     ros.spin_until(lambda: 0 in listener.by_stamp("planner/ee_reference"), 5.0, "run 2's step 0")
+
+
+def test_a_backward_jump_of_the_clock_restarts_the_lockstep_controller(ros: Any) -> None:
+    """As the planner: after /clock goes back to 0 (a new run), the controller answers t = 0
+    again instead of dropping it as older than its last answer."""
+    scenario = load_scenario(scenario_path("paper_arc"))
+    planner = planner_from_parameters(scenario, ros_parameters("uvms_planner"))
+    listener, feeder = armed_controller(ros, Parameter("use_sim_time", value=True))
+    clock = publisher(feeder, CLOCK)
+    ros.spin_until(lambda: clock.get_subscription_count() >= 1, 10.0, "the controller's /clock")
+    (controller,) = [node for node in ros.nodes if isinstance(node, ControllerNode)]
+
+    def step(t: float) -> None:
+        clock.publish(clock_msg(t))
+        ros.spin_until(
+            lambda: controller.get_clock().now().nanoseconds == round(t * 1e9),
+            5.0,
+            f"the controller's clock at {t} s",
+        )
+        feeder.send(*controller_inputs(scenario, planner, t))
+
+    for t in (10.0, 10.01):
+        step(t)
+    ros.spin_until(lambda: len(listener.by_stamp("controller/wrench")) == 2, 5.0, "run 1")
+    step(0.0)  # the clock jumps back: a new run starts at t = 0
+    ros.spin_until(lambda: 0 in listener.by_stamp("controller/wrench"), 5.0, "run 2's step 0")
