@@ -23,9 +23,19 @@ velocity. Outputs are stamped now. An input older than its limit stops the refer
 controller then goes to its failsafe) and reports STALE; the planner restarts at the state
 when the inputs are back.
 
+Arming and the path's start: the planner's time 0 is its first step after it is armed, and
+that step's state starts the planner (TaskPriorityPlanner.start: the integrated reference there,
+and with ``trajectory_anchor: ee_at_arming`` the scenario's path moved to start at that state's EE
+pose, turned by the vehicle's heading change from the scenario's initial heading). ``auto_arm``
+(the default, true: as in a simulation) arms it at start-up, so its first state starts the path;
+false leaves it disarmed, publishing no reference (an armed controller then holds its failsafe)
+until the service ``~/arm`` (std_srvs/SetBool) is called: ``data: true`` arms it (the path starts
+at the next state), ``data: false`` disarms it (no references; arming again starts the path again,
+from where the vehicle then is). On a vehicle: arm the controller, then the planner.
+
 A live change of a gain builds a new planner, which takes over at the next state, restarted at
-that state (its integrated reference and filters start again there). A backward jump of the
-node's clock resets the node.
+that state (its integrated reference and filters start again there), on the same placed path. A
+backward jump of the node's clock resets the node: the path starts again at the next state.
 """
 
 from __future__ import annotations
@@ -36,6 +46,7 @@ from typing import Any
 from rclpy.clock import Clock, ClockType, JumpThreshold
 from rclpy.duration import Duration
 from rclpy.node import Node
+from std_srvs.srv import SetBool
 
 from msg_defs.convert import (
     MessageError,
@@ -104,6 +115,7 @@ class PlannerNode(Node):
         self._last_rejection = ""
         self._last_input = time.monotonic()
         self._stale = False
+        self._armed = bool(p["auto_arm"])
 
         self._answer_pubs = tuple(
             publisher(self, topic)
@@ -113,7 +125,11 @@ class PlannerNode(Node):
         self._health = diag.Health(
             self.get_name(), diagnostics_pub.publish, self._stamp, self._values
         )
-        self._health.set_condition(diag.Level.OK, "waiting for the state")
+        self._health.set_condition(
+            diag.Level.OK,
+            "waiting for the state" if self._armed else "disarmed: no references until ~/arm",
+        )
+        self.create_service(SetBool, "~/arm", self._on_arm)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p["diagnostics_period_s"], self._report, clock=steady)
         # Keep the handle: rclpy unregisters the callback when it is collected (and a collected
@@ -139,6 +155,23 @@ class PlannerNode(Node):
     def _on_parameters(self, candidate: dict[str, Any]) -> None:
         """A live change: build the new planner now (refused if it fails), use it next step."""
         self._pending = planner_from_parameters(self._scenario, candidate)
+
+    def _on_arm(self, request: Any, response: Any) -> Any:
+        """~/arm: data true arms (the path starts at the next state), false disarms."""
+        armed = bool(request.data)
+        if armed != self._armed:
+            self._armed = armed
+            self._t0_ns = None  # the next armed step starts the path
+            if self._realtime:
+                self._loop.reset()
+            state = "armed: the path starts at the next state" if armed else "disarmed"
+            self.get_logger().warning(state)
+            self._health.set_condition(
+                diag.Level.OK, state if armed else "disarmed: no references until ~/arm"
+            )
+        response.success = True
+        response.message = "armed" if armed else "disarmed"
+        return response
 
     def _on_time_jump(self, jump: Any) -> None:
         """The clock went back (a new run, a replay restarted): start again from nothing."""
@@ -169,6 +202,8 @@ class PlannerNode(Node):
             measured = state_from_messages(odometry, joints, self._joint_names, self._frames)
         except MessageError as error:
             self._reject(str(error))
+            return
+        if not self._armed:
             return
         verdict = self._answers.classify(key, self._clock_ns())
         if verdict is Verdict.REPEAT:
@@ -232,6 +267,8 @@ class PlannerNode(Node):
 
     def _realtime_step(self, now: int) -> None:
         """One real-time step at ``now`` [ns]: the reference for the newest state."""
+        if not self._armed:
+            return
         tick = self._loop.tick(now)
         if tick.stale:
             if not self._stale:
@@ -257,11 +294,12 @@ class PlannerNode(Node):
     def _step(self, t_ns: int, stamp: Any, measured: UvmsState, dt: float | None) -> tuple:
         """Plan for ``measured`` at t_ns, publish stamped ``stamp``; the messages sent."""
         if self._pending is not None:
+            self._pending.follow_path_of(self._planner)
             self._planner, self._pending = self._pending, None
             self._planner.reset(measured)
         if self._t0_ns is None:
             self._t0_ns = t_ns
-            self._planner.reset(measured)
+            self._planner.start(measured)
         try:
             plan = self._planner.update((t_ns - self._t0_ns) / _NS, measured, dt)
             references = reference_to_messages(plan.reference, self._joint_names, stamp)
@@ -323,6 +361,7 @@ class PlannerNode(Node):
             diag.INVALID_OUTPUTS: self._invalid,
             diag.INPUT_AGE: time.monotonic() - self._last_input,
             "method": self._params["method"],
+            "armed": self._armed,
         }
         if self._realtime:
             values.update(self._loop.summary())

@@ -10,7 +10,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Final
 
-from uvms_model.config_reader import choice, positive, text
+from uvms_model.config_reader import choice, flag, positive, text
 from uvms_model.paths import config_dir
 from uvms_model.scenario import Scenario
 from uvms_ros.realtime import FRAME_PARAMETERS, MODES, REALTIME_PARAMETERS
@@ -29,6 +29,12 @@ SHELL_PARAMETERS: Final = {
     "mode": choice(
         MODES,
         "lockstep (answer each state stamp of the plant) or realtime (latest inputs, own timer)",
+        read_only=True,
+    ),
+    "auto_arm": flag(
+        "armed from the start: the path starts at the first state (as in a simulation); false: "
+        "no references until armed through the ~/arm service (std_srvs/SetBool), the path "
+        "starting at the state after arming",
         read_only=True,
     ),
     "input_timeout_s": positive(

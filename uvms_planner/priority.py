@@ -53,11 +53,12 @@ from uvms_model.state import UvmsState
 
 from .fuzzy import MEMBERSHIP_NAMES, RULE_NAMES, FuzzyNetwork
 from .tasks import JointLimitTask, VehiclePitchTask
-from .trajectory import Trajectory, trajectory_from_config
+from .trajectory import AnchoredTrajectory, Trajectory, heading, trajectory_from_config
 from .weighting import ActuatedSubspace, coordination_weights, joint_limit_weights
 
 METHODS = ("pse", "wpse", "proposed")
 FEEDBACKS = ("measured", "integrated")
+ANCHORS = ("absolute", "ee_at_arming")
 
 
 class PlannerConfigError(ValueError):
@@ -122,6 +123,14 @@ PLANNER_RULES: Final = {
         "this far ahead, theta + T theta_dot (0: the article's theta)",
         "s",
     ),
+    "trajectory_anchor": choice(
+        ANCHORS,
+        "where the scenario's EE path is: absolute (in map_ned, from its point A) or "
+        "ee_at_arming (moved to start at the EE pose of the state where the path starts, the "
+        "planner's arming, and turned by the vehicle's heading change from the scenario's "
+        "initial heading; shape, timing and gravity direction kept)",
+        read_only=True,
+    ),
 }
 """The schema of PlannerConfig (the ``uvms_planner`` block of config/params/planner.yaml): read
 by PlannerConfig.from_params and declared as the node's ROS parameters (uvms_planner.parameters).
@@ -154,6 +163,7 @@ class PlannerConfig:
     gain_source: str
     fixed_gains: np.ndarray
     pitch_lead_s: float
+    trajectory_anchor: str
 
     @classmethod
     def from_params(cls, params: Mapping[str, Any]) -> PlannerConfig:
@@ -207,6 +217,8 @@ class TaskPriorityPlanner:
             np.full(n, config.max_joint_rate),
         ]
         self._trajectory: Trajectory | None = None
+        self._path: Trajectory | None = None  # as set, before any anchoring
+        self._path_heading = 0.0
         self.reset(UvmsState.from_eta(np.zeros(6), np.zeros(n)))
 
     @classmethod
@@ -218,19 +230,39 @@ class TaskPriorityPlanner:
         planner = cls(scenario.description, config, scenario.control_period_s, network)
         _, R0 = planner.kinematics.ee_pose(scenario.initial_state.q_pin)
         planner.set_trajectory(
-            trajectory_from_config(dict(scenario.trajectory), R0, source=str(scenario.source))
+            trajectory_from_config(dict(scenario.trajectory), R0, source=str(scenario.source)),
+            heading(rotation_from_quaternion(scenario.initial_state.quat)),
         )
         planner.reset(scenario.initial_state)
         return planner
 
     @property
     def trajectory(self) -> Trajectory | None:
-        """The EE path being followed."""
+        """The EE path being followed (anchored by :meth:`start` with ``ee_at_arming``)."""
         return self._trajectory
 
-    def set_trajectory(self, trajectory: Trajectory) -> None:
-        """The EE path to follow (times in the planner's clock)."""
-        self._trajectory = trajectory
+    def set_trajectory(self, trajectory: Trajectory, path_heading: float = 0.0) -> None:
+        """The EE path to follow (times in the planner's clock), drawn for a vehicle of heading
+        path_heading [rad] (NED yaw; with ``ee_at_arming`` :meth:`start` turns the path by the
+        vehicle's heading minus this)."""
+        self._trajectory = self._path = trajectory
+        self._path_heading = path_heading
+
+    def start(self, state: UvmsState) -> None:
+        """The path starts (its time 0) at ``state``: :meth:`reset` to it and, with
+        ``trajectory_anchor: ee_at_arming``, the path as set placed at the state's EE pose and
+        turned by ψ − ψ_path (ψ the vehicle's heading, trajectory.AnchoredTrajectory)."""
+        self.reset(state)
+        if self.config.trajectory_anchor == "absolute" or self._path is None:
+            return
+        p_ee, R_ee = self.kinematics.ee_pose(state.q_pin)
+        yaw = heading(rotation_from_quaternion(state.quat)) - self._path_heading
+        self._trajectory = AnchoredTrajectory(self._path, p_ee, R_ee, yaw)
+
+    def follow_path_of(self, other: TaskPriorityPlanner) -> None:
+        """Follow the path ``other`` follows, placed as it is (a planner that takes over)."""
+        self._trajectory, self._path = other._trajectory, other._path
+        self._path_heading = other._path_heading
 
     def reset(self, state: UvmsState) -> None:
         """Start the integrated reference at ``state``; forget filters."""

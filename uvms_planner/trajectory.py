@@ -22,6 +22,10 @@ Kinds, built from the `trajectory:` section of a scenario YAML by trajectory_fro
 * `waypoints`: a clamped cubic spline through waypoint positions at their times (C², zero velocity
   at both ends); orientation by SLERP between consecutive waypoint attitudes (ZYX roll-pitch-yaw in
   degrees) with the time law applied per segment, so ω is exact and vanishes at every waypoint.
+
+Any of them can be placed where the EE is (AnchoredTrajectory, the planner's ``trajectory_anchor:
+ee_at_arming``): moved to start at a given EE pose and turned about the vertical by a heading
+change, its shape and timing kept.
 """
 
 from __future__ import annotations
@@ -281,6 +285,59 @@ class WaypointTrajectory(Trajectory):
         s_dot, s_ddot = np.where(inside[:, 0], s_dot, 0.0), np.where(inside[:, 0], s_ddot, 0.0)
         R, omega, omega_dot = _slerp(self.rotations[k], self._rotvec_body[k], s, s_dot, s_ddot)
         return TrajectorySample(p, v, a, R, omega, omega_dot)
+
+
+def heading(R: np.ndarray) -> float:
+    """ψ [rad]: the heading of a body (3, 3) R = R_B^I in NED, the angle of its x axis projected on
+    the horizontal plane from north towards east, atan2(R[1, 0], R[0, 0]) (ZYX yaw)."""
+    return float(np.arctan2(R[1, 0], R[0, 0]))
+
+
+def yaw_rotation(psi: float) -> np.ndarray:
+    """R_z(ψ) (3, 3): a turn by ψ [rad] about the NED z axis (down), east of north positive."""
+    c, s = np.cos(psi), np.sin(psi)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+@dataclass(frozen=True, eq=False)
+class AnchoredTrajectory(Trajectory):
+    """A trajectory ``base`` moved rigidly so that it starts at the EE pose (p_start (3,) [m],
+    R_start (3, 3)) and turned by ``yaw`` [rad] about the world z axis (gravity kept):
+
+        p(t) = p_start + R_ψ (p_b(t) − p_b(0)),   v = R_ψ v_b,   a = R_ψ a_b,
+        R(t) = R_ψ (R_b(t) R_b(0)ᵀ) R_ψᵀ R_start,   ω = R_ψ ω_b,   ω̇ = R_ψ ω̇_b,
+
+    R_ψ = R_z(yaw), everything in map_ned. The path keeps its shape and timing, expressed in the
+    turned world; its attitude changes are the base's, turned, applied to R_start (so R(0) =
+    R_start: no jump at the start); the duration is the base's.
+    """
+
+    base: Trajectory
+    p_start: np.ndarray
+    R_start: np.ndarray
+    yaw: float
+    duration: float = field(init=False)
+    _turn: np.ndarray = field(init=False, repr=False)
+    _origin: TrajectorySample = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "duration", self.base.duration)
+        object.__setattr__(self, "_turn", yaw_rotation(self.yaw))
+        object.__setattr__(self, "_origin", self.base.sample(0.0))
+
+    def sample_many(self, ts: np.ndarray) -> TrajectorySample:
+        """Samples at times ts (N,) [s] -> fields (N, 3) and R (N, 3, 3)."""
+        b = self.base.sample_many(ts)
+        turn, origin = self._turn, self._origin
+        relative = b.R @ origin.R.T  # R_b(t) R_b(0)ᵀ, world frame
+        return TrajectorySample(
+            self.p_start + (b.p - origin.p) @ turn.T,
+            b.v @ turn.T,
+            b.a @ turn.T,
+            turn @ relative @ turn.T @ self.R_start,
+            b.omega @ turn.T,
+            b.omega_dot @ turn.T,
+        )
 
 
 # --- configuration -----------------------------------------------------------------------------

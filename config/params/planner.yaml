@@ -22,6 +22,7 @@ uvms_planner:
     gain_source: network      # network (the fuzzy gains) | fixed (fixed_gains: an ablation without fuzzy logic)
     fixed_gains: [1.0, 1.0, 0.2]   # [alpha_jl, alpha_va, beta] when gain_source is fixed
     pitch_lead_s: 0.0         # our extension (docs/math.md): fuzzy pitch input theta + T theta_dot [s]; 0: off (the article)
+    trajectory_anchor: absolute   # absolute (the scenario's path in map_ned, from A) | ee_at_arming (the path moved to the EE and turned by the vehicle's heading when it starts)
 
 # The planner's ROS shell (uvms_planner/node.py). A wildcard block, so that the block above stays
 # exactly the PlannerConfig fields (PlannerConfig.from_params refuses keys it does not know); pass
@@ -30,6 +31,7 @@ uvms_planner:
   ros__parameters:
     scenario: paper_arc        # scenario file or name: EE path, description, rate (read-only)
     mode: lockstep             # lockstep | realtime (read-only)
+    auto_arm: true             # true: the path starts at the first state; false: no references until ~/arm (read-only)
     input_timeout_s: 1.0       # lockstep: wall time without a state before /diagnostics reports STALE [s]
     # Real time (mode: realtime): latest-value inputs, own timer, delay compensation.
     step_trigger: timer              # timer | odometry | joint_states (read-only)

@@ -39,10 +39,10 @@ class Ros:
         """A Listener of these contract topics (and /diagnostics) on this context."""
         return self.add(Listener([TOPICS[name] for name in topic_names], context=self.context))
 
-    def arm(self, data: bool) -> int:
-        """Call the controller's ~/arm service; the clock [ns] once it answered."""
+    def arm(self, data: bool, node: str = "uvms_controller") -> int:
+        """Call the ~/arm service of ``node``; the clock [ns] once it answered."""
         client_node = self.add(Node(f"test_arm_{len(self.nodes)}", context=self.context))
-        client = client_node.create_client(SetBool, "uvms_controller/arm")
+        client = client_node.create_client(SetBool, f"{node}/arm")
         self.spin_until(lambda: client.service_is_ready(), 10.0, "the ~/arm service")
         future = client.call_async(SetBool.Request(data=data))
         self.spin_until(future.done, 10.0, "the ~/arm answer")

@@ -235,3 +235,49 @@ def test_pitch_lead_raises_alpha_va_only_while_the_pitch_grows(scenario):
     assert alphas[2.0, 0.0] == alphas[0.0, 0.0]
     assert alphas[0.0, 0.1] == alphas[0.0, 0.0]  # the article's network ignores the rate
     assert alphas[2.0, 0.1] > alphas[0.0, 0.1] + 0.1
+
+
+def _away(scenario, yaw_deg):
+    """The scenario's initial state moved 3 m away (and 1 m deeper) and turned by yaw_deg."""
+    start = scenario.initial_state
+    return UvmsState.from_eta(
+        start.eta + np.r_[2.0, -3.0, 1.0, 0, 0, np.radians(yaw_deg)], start.q
+    )
+
+
+def test_start_anchors_the_path_at_the_ee_and_the_heading_with_ee_at_arming(scenario):
+    planner = _planner(scenario, trajectory_anchor="ee_at_arming")
+    absolute = planner.trajectory
+    state = _away(scenario, 60.0)
+    planner.start(state)
+    p_ee, R_ee = planner.kinematics.ee_pose(state.q_pin)
+    path = planner.trajectory
+    np.testing.assert_allclose(path.sample(0.0).p, p_ee, atol=1e-12)
+    np.testing.assert_allclose(path.sample(0.0).R, R_ee, atol=1e-12)
+    c, s = np.cos(np.radians(60.0)), np.sin(np.radians(60.0))
+    chord = absolute.sample(30.0).p - absolute.sample(0.0).p
+    turned = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ chord
+    np.testing.assert_allclose(path.sample(30.0).p - p_ee, turned, atol=1e-9)
+    # no EE error at the start: the vehicle is where its path begins
+    errors = planner.update(0.0, state).internals
+    assert max(abs(errors[f"e_{k}"]) for k in "xyzabc") < 1e-9
+    # started again elsewhere: anchored again there, from the path as set (not the moved one)
+    other = _away(scenario, -30.0)
+    planner.start(other)
+    p_other, _ = planner.kinematics.ee_pose(other.q_pin)
+    np.testing.assert_allclose(planner.trajectory.sample(0.0).p, p_other, atol=1e-12)
+    assert np.linalg.norm(planner.trajectory.sample(30.0).p - p_other) == pytest.approx(
+        np.linalg.norm(chord), abs=1e-9
+    )
+
+
+def test_start_keeps_the_absolute_path_and_a_new_planner_follows_the_placed_one(scenario):
+    absolute = _planner(scenario)
+    path = absolute.trajectory
+    absolute.start(_away(scenario, 60.0))
+    assert absolute.trajectory is path
+    anchored = _planner(scenario, trajectory_anchor="ee_at_arming")
+    anchored.start(_away(scenario, 60.0))
+    successor = _planner(scenario, trajectory_anchor="ee_at_arming", k_p=[1.0] * 6)
+    successor.follow_path_of(anchored)
+    assert successor.trajectory is anchored.trajectory

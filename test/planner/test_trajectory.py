@@ -9,13 +9,16 @@ from scipy.spatial.transform import Rotation
 
 from uvms_model.frames import rotation_from_rpy
 from uvms_planner.trajectory import (
+    AnchoredTrajectory,
     ArcTrajectory,
     HelixTrajectory,
     LineTrajectory,
     ScenarioError,
     WaypointTrajectory,
+    heading,
     time_law,
     trajectory_from_config,
+    yaw_rotation,
 )
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "config" / "scenarios"
@@ -61,11 +64,29 @@ def trajectory(request):
     return _scenario(request.param)
 
 
-@pytest.fixture(params=SCENARIO_FILES + list(NEW_KINDS))
+# An EE somewhere else (3 m north-east, 1 m deeper, another attitude) and a vehicle turned by 60°.
+ANCHOR_P = np.array([2.0, -3.0, 1.0])
+ANCHOR_R = rotation_from_rpy(np.deg2rad([100.0, 20.0, -30.0]))
+ANCHOR_YAW = np.deg2rad(60.0)
+ANCHORED = ("anchored_arc", "anchored_turning_line")
+
+
+def _anchored(name):
+    base = _scenario("paper_arc.yaml") if name == "anchored_arc" else _new("turning_line")
+    return AnchoredTrajectory(base, ANCHOR_P, ANCHOR_R, ANCHOR_YAW)
+
+
+def _new(kind):
+    return trajectory_from_config(NEW_KINDS[kind], R0)
+
+
+@pytest.fixture(params=SCENARIO_FILES + list(NEW_KINDS) + list(ANCHORED))
 def any_trajectory(request):
-    """Every kind: the scenario files' and the helix, circle and turning line."""
+    """Every kind: the scenario files', the helix, circle and turning line, two anchored."""
     if request.param in NEW_KINDS:
-        return trajectory_from_config(NEW_KINDS[request.param], R0)
+        return _new(request.param)
+    if request.param in ANCHORED:
+        return _anchored(request.param)
     return _scenario(request.param)
 
 
@@ -321,3 +342,62 @@ def test_turning_line_turns_about_one_fixed_axis_by_the_slerp_angle():
     np.testing.assert_allclose(
         axes, np.broadcast_to(R0 @ total / np.linalg.norm(total), axes.shape)
     )
+
+
+# --- anchored at the EE (the planner's trajectory_anchor: ee_at_arming) ------------------------
+
+
+@pytest.mark.parametrize("name", ANCHORED)
+def test_an_anchored_path_starts_at_the_given_ee_pose(name):
+    start = _anchored(name).sample(0.0)
+    np.testing.assert_allclose(start.p, ANCHOR_P, atol=1e-12)
+    np.testing.assert_allclose(start.R, ANCHOR_R, atol=1e-12)
+
+
+def test_an_anchored_path_is_the_base_turned_about_the_vertical():
+    """The arc's chord A -> B, turned by +60° about NED z (north towards east), from the EE;
+    its depth change kept (gravity direction), its length and timing kept."""
+    arc, anchored = _scenario("paper_arc.yaml"), _anchored("anchored_arc")
+    chord = anchored.sample(30.0).p - ANCHOR_P
+    c, s = np.cos(ANCHOR_YAW), np.sin(ANCHOR_YAW)
+    d = B - A
+    np.testing.assert_allclose(chord, [c * d[0] - s * d[1], s * d[0] + c * d[1], d[2]], atol=1e-12)
+    ts = np.linspace(0.0, 30.0, 61)
+    base, moved = arc.sample_many(ts), anchored.sample_many(ts)
+    np.testing.assert_allclose(
+        np.linalg.norm(moved.v, axis=1), np.linalg.norm(base.v, axis=1), atol=1e-12
+    )
+    np.testing.assert_allclose(moved.p[:, 2] - ANCHOR_P[2], base.p[:, 2] - A[2], atol=1e-12)
+    assert anchored.duration == arc.duration
+    # a path drawn "north" for a vehicle heading north goes east for one heading east
+    north = LineTrajectory(np.zeros(3), np.array([1.0, 0, 0]), 1.0, np.eye(3))
+    east = AnchoredTrajectory(north, np.zeros(3), np.eye(3), np.pi / 2).sample(1.0).p
+    np.testing.assert_allclose(east, [0.0, 1.0, 0.0], atol=1e-12)
+
+
+def test_an_anchored_path_turns_the_attitude_as_the_base_does():
+    """R(t) R(0)ᵀ is the base's relative turn, turned by the yaw: its angle is the base's."""
+    line, anchored = _new("turning_line"), _anchored("anchored_turning_line")
+    ts = np.linspace(0.0, 20.0, 21)
+    base, moved = line.sample_many(ts), anchored.sample_many(ts)
+    turn = yaw_rotation(ANCHOR_YAW)
+    for k in range(len(ts)):
+        relative_base = base.R[k] @ base.R[0].T
+        relative_moved = moved.R[k] @ moved.R[0].T
+        np.testing.assert_allclose(relative_moved, turn @ relative_base @ turn.T, atol=1e-12)
+    np.testing.assert_allclose(moved.omega, base.omega @ turn.T, atol=1e-12)
+
+
+def test_anchoring_a_path_at_its_own_start_changes_nothing():
+    arc = _scenario("paper_arc.yaml")
+    same = AnchoredTrajectory(arc, A, R0, 0.0)
+    ts = np.linspace(-1.0, 31.0, 97)
+    base, moved = arc.sample_many(ts), same.sample_many(ts)
+    for field in ("p", "v", "a", "R", "omega", "omega_dot"):
+        np.testing.assert_allclose(getattr(moved, field), getattr(base, field), atol=1e-12)
+
+
+def test_heading_is_the_yaw_of_the_body_x_axis():
+    for psi in (0.0, 0.5, -2.0, 3.0):
+        R = rotation_from_rpy([0.3, -0.4, psi])
+        assert heading(R) == pytest.approx(psi, abs=1e-12)
