@@ -347,11 +347,23 @@ def tau_from_messages(
 ) -> NDArray[np.float64]:
     """τ (6+n,) = [τ_v (FSD) [N, N m]; τ_q [N m] in joint_names order] of the two commands, the
     wrench read in the ``frames`` convention."""
-    tau_v = _wrench_from_msg(wrench, WRENCH_COMMAND, frames)
-    if frames.enu:
-        tau_v = twist_flu_to_fsd(tau_v)
-    (tau_q,) = _joint_fields(joint_effort, joint_names, JOINT_EFFORT_COMMAND.name, ("effort",))
-    return np.concatenate([tau_v, tau_q])
+    return np.concatenate(
+        [wrench_command_from_msg(wrench, frames), joint_effort_from_msg(joint_effort, joint_names)]
+    )
+
+
+def wrench_command_from_msg(
+    msg: WrenchStamped, frames: WireFrames = NED_WIRE
+) -> NDArray[np.float64]:
+    """τ_v (6,) [N, N m] in FSD of a ``controller/wrench`` message read in ``frames``."""
+    tau_v = _wrench_from_msg(msg, WRENCH_COMMAND, frames)
+    return twist_flu_to_fsd(tau_v) if frames.enu else tau_v
+
+
+def joint_effort_from_msg(msg: JointState, joint_names: Sequence[str]) -> NDArray[np.float64]:
+    """τ_q (n,) [N m] in joint_names order of a ``controller/joint_effort`` message."""
+    (tau_q,) = _joint_fields(msg, joint_names, JOINT_EFFORT_COMMAND.name, ("effort",))
+    return tau_q
 
 
 # --- plant ground truth --------------------------------------------------------------------------

@@ -15,7 +15,18 @@ and behaves as two drivers would:
   double_model; a bad command message is refused with one line on stderr, the last good one held;
 * ground truth ``plant/ee_pose`` at ``--ee-pose-rate-hz`` (0: none), stamped when sampled.
 
-The vehicle is held at the scenario's initial state (as by hand, before the loop takes over) until
+``--thruster-input force | pwm`` drives the vehicle per thruster instead, as a vehicle's ESC
+driver would: ``controller/thrusters`` (std_msgs/Float64MultiArray, one value per thruster in
+the description YAML's order) as forces [N] or as ESC PWM [us] mapped back to thrust by the
+thrust curve (``--thrust-curve``, ThrustCurve.thrust: 0 N in the dead band), then to the body
+wrench τ_v = B u by the double's own thruster matrix (double_model); controller/wrench is then
+not read (controller/joint_effort still is).
+
+``--start-position-m X Y Z`` and ``--start-yaw-deg PSI`` put the vehicle elsewhere than the
+scenario's initial state (map_ned position of the body origin [m], heading [deg]; the attitude
+otherwise and the joints the scenario's), e.g. away from the start of its EE path.
+
+The vehicle is held at its initial state (as by hand, before the loop takes over) until
 the first command with a non-zero wrench arrives, which the controller's failsafe (zero wrench)
 never sends; the sensors publish meanwhile. ``--no-hold`` integrates from the start instead.
 
@@ -57,18 +68,35 @@ from msg_defs.convert import (
     NED_WIRE,
     MessageError,
     WireFrames,
+    array_from_msg,
     ee_pose_to_msg,
+    joint_effort_from_msg,
     nanoseconds_to_stamp,
     state_to_messages,
     tau_from_messages,
 )
-from msg_defs.topics import EE_POSE, JOINT_EFFORT_COMMAND, JOINT_STATES, ODOMETRY, WRENCH_COMMAND
+from msg_defs.topics import (
+    EE_POSE,
+    JOINT_EFFORT_COMMAND,
+    JOINT_STATES,
+    ODOMETRY,
+    THRUSTER_COMMAND,
+    WRENCH_COMMAND,
+)
 from uvms_bringup.double_model import DoubleModel
 from uvms_model.frames import quaternion_from_rotation_vector, quaternion_multiply
 from uvms_model.state import UvmsState
+from uvms_model.thrust_curve import (
+    DEFAULT_CURVE,
+    ThrustCurve,
+    ThrustCurveError,
+    load_thrust_curve,
+    thrust_curve_path,
+)
 
 NODE_NAME: Final = "uvms_bridge_double"
 NS: Final = 1_000_000_000
+THRUSTER_INPUTS: Final = ("none", "force", "pwm")
 
 
 @dataclass(frozen=True)
@@ -129,6 +157,26 @@ def build_parser() -> argparse.ArgumentParser:
         help="publish no odometry sampled in [START, START + DURATION) [s after the start]",
     )
     add("--nan-odometry-at", type=float, metavar="T", help="one NaN odometry at T [s]")
+    add(
+        "--thruster-input",
+        choices=THRUSTER_INPUTS,
+        default="none",
+        help="none: apply controller/wrench; force, pwm: apply controller/thrusters as forces "
+        "[N] or ESC PWM [us] per thruster (default none)",
+    )
+    add(
+        "--thrust-curve",
+        default=DEFAULT_CURVE,
+        help="--thruster-input pwm: thrust-vs-PWM table, a file in config/description/ or a path",
+    )
+    add(
+        "--start-position-m",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        help="the vehicle's start in map_ned [m] (default: the scenario's)",
+    )
+    add("--start-yaw-deg", type=float, help="the vehicle's start heading [deg] (NED yaw)")
     add("--frame-convention", choices=CONVENTIONS, default="ned", help="frames on the wire")
     add("--world-frame", help="odometry frame_id (default: map_ned for ned, odom for enu)")
     add("--body-frame", help="body frame (default: base_link_fsd for ned, base_link for enu)")
@@ -143,6 +191,9 @@ def checked_options(options: argparse.Namespace) -> str | None:
             return f"--{name.replace('_', '-')}: {value} (must be > 0)"
     if not (math.isfinite(options.ee_pose_rate_hz) and options.ee_pose_rate_hz >= 0):
         return f"--ee-pose-rate-hz: {options.ee_pose_rate_hz} (must be >= 0)"
+    start = [*(options.start_position_m or ()), options.start_yaw_deg or 0.0]
+    if not all(math.isfinite(value) for value in start):
+        return f"--start-position-m / --start-yaw-deg: {start} (must be finite)"
     for name in (
         "odometry_delay_s",
         "joint_states_offset_s",
@@ -190,6 +241,36 @@ def command_from_wire(
 ) -> np.ndarray:
     """τ (6+n,) = [τ_v (FSD body wrench) [N, N m]; τ_q [N m]] of the two command messages."""
     return tau_from_messages(wrench, joint_effort, joint_names, frames)
+
+
+def thrusts_from_wire(thrusters: Any, count: int, curve: ThrustCurve | None) -> np.ndarray:
+    """Thruster forces u (count,) [N] of a ``controller/thrusters`` message: its values as
+    forces, or (``curve`` given) as ESC PWM [us] through the curve's thrust(w)."""
+    values = array_from_msg(thrusters, count, THRUSTER_COMMAND.name)
+    return values if curve is None else curve.thrust(values)
+
+
+def thruster_command_from_wire(
+    thrusters: Any,
+    joint_effort: Any,
+    model: DoubleModel,
+    curve: ThrustCurve | None,
+) -> np.ndarray:
+    """τ (6+n,) = [B u (FSD) [N, N m]; τ_q [N m]] of ``controller/thrusters`` (forces, or PWM
+    with ``curve``) and ``controller/joint_effort``: the thrust mapped by the model's thrusters."""
+    u = thrusts_from_wire(thrusters, model.thruster_matrix.shape[1], curve)
+    tau_q = joint_effort_from_msg(joint_effort, model.joint_names)
+    return np.concatenate([model.thruster_wrench(u), tau_q])
+
+
+def start_state(initial: UvmsState, options: argparse.Namespace) -> UvmsState:
+    """The scenario's initial state with --start-position-m and --start-yaw-deg applied."""
+    eta = initial.eta.copy()
+    if options.start_position_m is not None:
+        eta[:3] = options.start_position_m
+    if options.start_yaw_deg is not None:
+        eta[5] = math.radians(options.start_yaw_deg)
+    return UvmsState.from_eta(eta, initial.q, initial.nu, initial.q_dot)
 
 
 # --- sampling and noise --------------------------------------------------------------------------
@@ -250,8 +331,13 @@ class BridgeDouble:
             0.0 if quiet else scenario.payload.volume_m3,
             scenario.description.tool_rotation,
         )
-        start = scenario.initial_state
+        start = start_state(scenario.initial_state, options)
         self.model.set_state(start.p, start.quat, start.q, start.nu, start.q_dot)
+        self.curve: ThrustCurve | None = None
+        if options.thruster_input != "none":
+            self.model.driven_by_thrusters()
+        if options.thruster_input == "pwm":
+            self.curve = load_thrust_curve(thrust_curve_path(options.thrust_curve))
         self.options = options
         self.noise = Noise(
             **{key: getattr(options, f"noise_{key}") for key in Noise.__dataclass_fields__}
@@ -266,7 +352,9 @@ class BridgeDouble:
         self._lock = threading.Lock()
         self._commands: deque[tuple[int, np.ndarray]] = deque()
         self._refusals = 0
-        for topic in (WRENCH_COMMAND, JOINT_EFFORT_COMMAND):
+        by_thrusters = options.thruster_input != "none"
+        self._vehicle_topic = THRUSTER_COMMAND if by_thrusters else WRENCH_COMMAND
+        for topic in (self._vehicle_topic, JOINT_EFFORT_COMMAND):
             subscription(
                 self.node, topic, lambda msg, name=topic.name: self._on_command(name, msg)
             )
@@ -279,13 +367,15 @@ class BridgeDouble:
         self._latest[name] = msg
         if len(self._latest) < 2:
             return
+        vehicle, joints = (
+            self._latest[self._vehicle_topic.name],
+            self._latest[JOINT_EFFORT_COMMAND.name],
+        )
         try:
-            tau = command_from_wire(
-                self._latest[WRENCH_COMMAND.name],
-                self._latest[JOINT_EFFORT_COMMAND.name],
-                self.model.joint_names,
-                self.frames,
-            )
+            if self._vehicle_topic is WRENCH_COMMAND:
+                tau = command_from_wire(vehicle, joints, self.model.joint_names, self.frames)
+            else:
+                tau = thruster_command_from_wire(vehicle, joints, self.model, self.curve)
         except MessageError as error:
             self._refusals += 1
             if self._refusals == 1:
@@ -434,6 +524,9 @@ def main(args: list[str] | None = None) -> int:
                 executor.spin_once(timeout_sec=0.05)
         double.stop.set()
         thread.join(timeout=2.0)
+    except ThrustCurveError as error:
+        print(f"{NODE_NAME}: --thrust-curve {options.thrust_curve}: {error}", file=sys.stderr)
+        return 2
     except (ScenarioError, OSError) as error:
         print(f"{NODE_NAME}: --scenario {options.scenario}: {error}", file=sys.stderr)
         return 2

@@ -25,6 +25,11 @@ configuration is x = [p (3) in NED, quat (4) xyzw of R_B^I, q (n)] and the veloc
 * τ = [τ_v (body wrench about the origin, FSD); τ_q] is clipped to a box: each wrench component
   to Σ_i |B_ji| min(f_fwd_i, f_rev_i) over the description's thrusters (B = [d_i; r_i × d_i]), a
   box inside the allocation's reach, and each joint torque to the URDF effort limit.
+* Or, for a double driven per thruster (:meth:`DoubleModel.thruster_wrench`, the bridge double's
+  ``--thruster-input``): τ_v = B u with each force u_i clipped to [−f_rev_i, f_fwd_i], B built
+  here from the YAML's thruster positions and directions (not uvms_model.thrusters); the box is
+  then lifted from τ_v (:meth:`DoubleModel.driven_by_thrusters`), the thrusters' range being the
+  limit.
 
 Integration: semi-implicit Euler at dt (ζ first, then x along ζ with ``pin.integrate``).
 """
@@ -77,6 +82,8 @@ class DoubleModel:
     current_ned: Array
     tool_rotation: Array
     tau_limit: Array
+    thruster_matrix: Array
+    thrust_range: tuple[Array, Array]
     x: Array = field(default_factory=lambda: np.zeros(0))
     zeta: Array = field(default_factory=lambda: np.zeros(0))
     rho: float = 1000.0
@@ -140,10 +147,15 @@ class DoubleModel:
         joint_names = tuple(text["arm_joints"])
         n = len(joint_names)
         limit = np.zeros(6 + n)
+        columns, forward, reverse = [], [], []
         for thruster in text["thrusters"]:
             d = np.asarray(thruster["direction"], float)
+            d = d / np.linalg.norm(d)
             column = np.r_[d, np.cross(np.asarray(thruster["position_m"], float), d)]
             limit[:6] += np.abs(column) * min(thruster["max_forward_n"], thruster["max_reverse_n"])
+            columns.append(column)
+            forward.append(float(thruster["max_forward_n"]))
+            reverse.append(float(thruster["max_reverse_n"]))
         joint_ids = [model.getJointId(name) for name in joint_names]
         limit[6:] = [model.effortLimit[model.joints[j].idx_v] for j in joint_ids]
         damping = np.array([model.damping[model.joints[j].idx_v] for j in joint_ids])
@@ -163,6 +175,8 @@ class DoubleModel:
             current_ned=np.asarray(current_ned, float),
             tool_rotation=np.asarray(tool_rotation, float),
             tau_limit=limit,
+            thruster_matrix=np.array(columns).T,
+            thrust_range=(-np.array(reverse), np.array(forward)),
             x=pin.neutral(model),
             zeta=np.zeros(model.nv),
             rho=rho,
@@ -173,6 +187,15 @@ class DoubleModel:
         quat = np.asarray(quat, float)
         self.x = np.r_[p, quat / np.linalg.norm(quat), q].astype(float)
         self.zeta = np.r_[nu, q_dot].astype(float)
+
+    def thruster_wrench(self, u: Array) -> Array:
+        """τ_v = B clip(u) (6,) [N, N m] in FSD of thruster forces u (k,) [N] in the YAML's
+        order, each clipped to its range [−max_reverse_n, max_forward_n]."""
+        return self.thruster_matrix @ np.clip(u, *self.thrust_range)
+
+    def driven_by_thrusters(self) -> None:
+        """Commands are now B u (thruster_wrench): no box on τ_v, the joints' limits kept."""
+        self.tau_limit = np.r_[np.full(6, np.inf), self.tau_limit[6:]]
 
     def saturate(self, tau: Array) -> Array:
         """τ clipped to ±tau_limit (the module docstring's box)."""

@@ -10,15 +10,13 @@ allocation); ``pwm``: those forces as ESC PWM commands w(u) [us] through the thr
 from __future__ import annotations
 
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Any, Final
 
 import numpy as np
 from numpy.typing import NDArray
 
-from uvms_model.paths import config_dir
 from uvms_model.scenario import Scenario
-from uvms_model.thrust_curve import ThrustCurve, load_thrust_curve
+from uvms_model.thrust_curve import ThrustCurve, load_thrust_curve, thrust_curve_path
 from uvms_model.thrusters import ThrusterAllocation
 
 THRUSTER_OUTPUTS: Final = ("none", "force", "pwm")
@@ -37,12 +35,6 @@ class ThrusterCommands:
         return u if self.curve is None else self.curve.pwm(u)
 
 
-def curve_path(name: str) -> Path:
-    """The thrust-curve file ``name``: a path, or a file name in config/description/."""
-    path = Path(name)
-    return path if path.is_file() else config_dir() / "description" / name
-
-
 def thruster_commands_from_parameters(
     scenario: Scenario, values: Mapping[str, Any]
 ) -> ThrusterCommands | None:
@@ -51,5 +43,7 @@ def thruster_commands_from_parameters(
     output = values["thruster_output"]
     if output == "none":
         return None
-    curve = load_thrust_curve(curve_path(values["thrust_curve"])) if output == "pwm" else None
+    curve = None
+    if output == "pwm":
+        curve = load_thrust_curve(thrust_curve_path(values["thrust_curve"]))
     return ThrusterCommands(scenario.description.thruster_allocation(), curve)

@@ -81,6 +81,12 @@ class ThrustCurve:
         )
 
 
+def thrust_curve_path(name: str) -> Path:
+    """The thrust-curve file ``name``: a path, or a file name in config/description/."""
+    path = Path(name)
+    return path if path.is_file() else config_dir() / "description" / name
+
+
 def load_thrust_curve(path: str | Path | None = None) -> ThrustCurve:
     """The thrust curve of a YAML file (``table: [[pwm_us, thrust_n, ...], ...]``, the neutral
     row at 0 N, ``dead_band_us: [w_lo, w_hi]`` around it); default

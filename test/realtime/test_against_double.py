@@ -144,3 +144,95 @@ def test_the_loop_closes_with_the_double_speaking_rep_103_enu_flu(tmp_path):
     # |pitch| 56 deg (the untuned delayed loop of the xfail test above); ENU gave 0.35 m, 50 deg.
     # A sign error at the wire drives the vehicle away within seconds, far beyond this bound.
     assert metrics["ee_rms_m"] < 0.5, "the ENU loop does not track as the NED one does"
+
+
+def _ee_references(by_topic):
+    """(stamps [s], p_d (N, 3), R_d (N, 3, 3)) of planner/ee_reference, in stamp order."""
+    from uvms_model.frames import rotation_from_quaternion
+
+    messages = sorted(by_topic["planner/ee_reference"], key=lambda pair: pair[0])
+    poses = [m.pose.pose for _, m in messages]
+    return (
+        np.array([stamp / 1e9 for stamp, _ in messages]),
+        np.array([[p.position.x, p.position.y, p.position.z] for p in poses]),
+        np.array(
+            [
+                rotation_from_quaternion(
+                    [p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w]
+                )
+                for p in poses
+            ]
+        ),
+    )
+
+
+START_YAW_DEG = 60.0
+PWM = ("--thruster-input", "pwm")
+PROMPT = ("--odometry-rate-hz", "100", "--odometry-delay-s", "0.0")  # later options win
+AWAY = ("--start-position-m", "1.5", "-2.0", "0.8", "--start-yaw-deg", str(START_YAW_DEG))
+
+
+def test_pwm_in_enu_from_wherever_the_vehicle_is_tracks_as_the_ned_wrench_loop(tmp_path):
+    """Issue 10's "done when": the double in ENU/FLU taking T200 PWM per thruster, the vehicle
+    started 2.6 m from the path's start A and turned by 60°, the planner placing the article's
+    path at the EE when it starts (trajectory_anchor: ee_at_arming); beside it the NED wrench
+    interface on the path from A. The anchored path is the arc moved and turned (to 1 mm), and
+    the EE follows it about as well as the NED wrench loop follows the absolute path."""
+    from uvms_model.scenario import load_scenario, scenario_path
+    from uvms_planner.trajectory import AnchoredTrajectory, trajectory_from_config
+
+    duration = 16.0
+    anchored = {"trajectory_anchor": "ee_at_arming"}
+    ned = run_against_double(
+        RigSpec(
+            out=tmp_path / "ned" / "run",
+            duration_s=duration,
+            double_options=(*DRIVERS, *PROMPT, *AWAY),
+            planner=anchored,
+            controller={"odometry_timeout_s": ODOMETRY_TIMEOUT_S},
+        )
+    )
+    pwm = run_against_double(
+        RigSpec(
+            out=tmp_path / "pwm" / "run",
+            duration_s=duration,
+            double_options=(*DRIVERS, *PROMPT, "--frame-convention", "enu", *PWM, *AWAY),
+            planner={**ENU_NODES, **anchored},
+            controller={
+                "odometry_timeout_s": ODOMETRY_TIMEOUT_S,
+                "thruster_output": "pwm",
+                **ENU_NODES,
+            },
+        )
+    )
+    print("NED wrench:", ned.metrics, "\nENU PWM anchored:", pwm.metrics, pwm.double_output)
+    assert "commands refused" in pwm.double_output and " 0 commands refused" in pwm.double_output
+    for result in (ned, pwm):
+        assert result.metrics["non_finite_commands"] == 0
+        assert result.metrics["answered_rate"] >= 0.9
+    by_topic = read_messages(pwm.bag).by_topic
+
+    # The path starts at the EE where the double holds it, far from A ...
+    scenario = load_scenario(scenario_path("paper_arc"))
+    point_a = np.array(scenario.trajectory["start_m"])
+    t_ref, p_d, R_d = _ee_references(by_topic)
+    _, p_true = _series(
+        by_topic, "plant/ee_pose", lambda m: [getattr(m.pose.position, k) for k in "xyz"]
+    )
+    np.testing.assert_allclose(p_d[0], p_true[0], atol=0.01)
+    assert np.linalg.norm(p_d[0] - point_a) > 2.0
+    # ... and is the arc moved there and turned by the vehicle's 60°, at the planner's times.
+    arc = trajectory_from_config(dict(scenario.trajectory), R_d[0])
+    expected = AnchoredTrajectory(arc, p_d[0], R_d[0], np.radians(START_YAW_DEG))
+    along = expected.sample_many(t_ref - t_ref[0]).p
+    assert np.max(np.linalg.norm(p_d - along, axis=1)) < 1e-3
+    assert np.linalg.norm(p_d[-1] - p_d[0]) > 0.5, "the run is too short to show the path"
+
+    # Tracking as the NED wrench interface tracks from the same start. Measured on this 2-core
+    # machine under load 10-16 (16 s runs, EE RMS NED wrench / ENU PWM): 0.008 / 0.144,
+    # 0.078 / 0.140 m; alone in a batch: NED wrench 0.043, 0.012; ENU wrench 0.035; NED PWM
+    # 0.082, 0.123; ENU PWM 0.059, 0.023, 0.109 m (the real-time loop is near a limit cycle and
+    # varies with the load, issue 9; per thruster the saturation is the allocation's, not the
+    # double's per-axis box). Two thrusters swapped in the double: RMS 0.43 m, max 1.43 m.
+    assert pwm.metrics["ee_rms_m"] < 2.0 * ned.metrics["ee_rms_m"] + 0.15
+    assert pwm.metrics["ee_max_m"] < 1.0

@@ -3,10 +3,19 @@
 import numpy as np
 import pytest
 
-from uvms_bringup.bridge_double import Schedule, build_parser, checked_options
+from msg_defs.convert import array_to_msg, tau_to_messages
+from uvms_bringup.bridge_double import (
+    Schedule,
+    build_parser,
+    checked_options,
+    start_state,
+    thruster_command_from_wire,
+)
 from uvms_bringup.double_model import DoubleModel
-from uvms_model.frames import rotation_from_rpy
+from uvms_controller.outputs import thruster_commands_from_parameters
+from uvms_model.frames import rotation_from_quaternion, rotation_from_rpy
 from uvms_model.scenario import load_scenario, scenario_path
+from uvms_model.thrust_curve import default_thrust_curve
 
 
 @pytest.fixture(scope="module")
@@ -72,3 +81,61 @@ def test_bad_options_get_one_line():
     assert checked_options(options) == "--odometry-rate-hz: 0.0 (must be > 0)"
     assert checked_options(build_parser().parse_args(["--odometry-delay-s", "nan"])) is not None
     assert checked_options(build_parser().parse_args([])) is None
+
+
+def _pwm_message(scenario, tau_v):
+    """The controller's controller/thrusters PWM message for the body wrench tau_v (FSD)."""
+    pwm = thruster_commands_from_parameters(
+        scenario, {"thruster_output": "pwm", "thrust_curve": "t200_16v.yaml"}
+    )
+    return array_to_msg(
+        pwm.commands(np.asarray(tau_v, float)), "thrusters", "controller/thrusters"
+    )
+
+
+def test_the_doubles_thrusters_are_the_descriptions(scenario):
+    model = _model(scenario)
+    np.testing.assert_allclose(
+        model.thruster_matrix, scenario.description.thruster_matrix, atol=1e-8
+    )
+    u = np.full(8, 100.0)
+    np.testing.assert_allclose(model.thruster_wrench(u), model.thruster_matrix @ np.full(8, 51.5))
+
+
+@pytest.mark.parametrize(
+    "tau_v",
+    [[40.0, 0, 0, 0, 0, 0], [0, -30.0, 20.0, 0, 0, 0], [10.0, 5.0, -60.0, 2.0, -3.0, 4.0]],
+    ids=["surge", "sway heave", "all six"],
+)
+def test_the_controllers_pwm_comes_back_as_its_wrench(scenario, tau_v):
+    """Controller: τ_v -> allocation -> T200 PWM; double: PWM -> thrust (the curve's inverse)
+    -> B u. Within the thrusters' reach nothing is lost (up to the table's interpolation)."""
+    model = _model(scenario)
+    _, effort = tau_to_messages(np.r_[tau_v, 1.0, -2.0, 3.0], model.joint_names, 0.0)
+    tau = thruster_command_from_wire(
+        _pwm_message(scenario, tau_v), effort, model, default_thrust_curve()
+    )
+    np.testing.assert_allclose(tau[:6], tau_v, atol=1e-9)
+    np.testing.assert_array_equal(tau[6:], [1.0, -2.0, 3.0])
+
+
+def test_neutral_pwm_is_no_wrench(scenario):
+    model = _model(scenario)
+    _, effort = tau_to_messages(np.zeros(9), model.joint_names, 0.0)
+    neutral = array_to_msg(np.full(8, 1500.0), "thrusters", "controller/thrusters")
+    tau = thruster_command_from_wire(neutral, effort, model, default_thrust_curve())
+    np.testing.assert_array_equal(tau, 0.0)
+
+
+def test_the_vehicle_can_start_elsewhere(scenario):
+    options = build_parser().parse_args(
+        ["--start-position-m", "1", "-2", "3", "--start-yaw-deg", "60"]
+    )
+    state = start_state(scenario.initial_state, options)
+    np.testing.assert_allclose(state.p, [1.0, -2.0, 3.0])
+    R = rotation_from_quaternion(state.quat)
+    assert np.degrees(np.arctan2(R[1, 0], R[0, 0])) == pytest.approx(60.0)
+    np.testing.assert_array_equal(state.q, scenario.initial_state.q)
+    same = start_state(scenario.initial_state, build_parser().parse_args([]))
+    np.testing.assert_allclose(same.p, scenario.initial_state.p)
+    np.testing.assert_allclose(same.quat, scenario.initial_state.quat, atol=1e-12)
