@@ -82,6 +82,7 @@ setup(
             "uvms_plant = uvms_plant.node:main",
             "uvms_planner = uvms_planner.node:main",
             "uvms_controller = uvms_controller.node:main",
+            "uvms_allocator = uvms_controller.allocator:main",
             "uvms_recorder = uvms_bringup.recorder:main",
             "uvms = uvms_bringup.cli:main",
         ],

@@ -288,7 +288,8 @@ THRUSTER_COMMAND: Final = Topic(
     description=(
         "per-thruster command in the description's thruster order: τ_v allocated with saturation "
         "(uvms_model.thrusters), forces u [N] (thruster_output: force) or ESC PWM [us] through "
-        "the thrust curve (thruster_output: pwm, neutral 1500 us) (controller -> thruster driver)"
+        "the thrust curve (thruster_output: pwm, neutral 1500 us) (controller, or uvms_allocator "
+        "from controller/wrench, -> thruster driver)"
     ),
     rate_hint="with controller/wrench",
 )

@@ -102,3 +102,11 @@ def test_node_help_prints_the_parameters_and_starts_no_node(module: str) -> None
     assert "scenario = 'paper_arc'" in result.stdout and "read-only" in result.stdout
     assert "mode = 'lockstep'" in result.stdout
     assert "[INFO]" not in result.stderr  # no node was started
+
+
+def test_allocator_help_prints_its_parameters_and_starts_no_node() -> None:
+    result = run(command_for("uvms_allocator", "uvms_controller.allocator") + ["--help"])
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith("usage: uvms_allocator")
+    assert "thruster_output = 'pwm'" in result.stdout and "wrench_timeout_s" in result.stdout
+    assert "[INFO]" not in result.stderr

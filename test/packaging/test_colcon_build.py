@@ -16,7 +16,14 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
-EXECUTABLES = ("uvms_plant", "uvms_planner", "uvms_controller", "uvms_recorder", "uvms")
+EXECUTABLES = (
+    "uvms_plant",
+    "uvms_planner",
+    "uvms_controller",
+    "uvms_allocator",
+    "uvms_recorder",
+    "uvms",
+)
 PYTHON_PACKAGES = (
     "uvms_model",
     "uvms_planner",

@@ -18,7 +18,13 @@ from uvms_ros.security import SECURITY_EXIT_CODE, security_refusal
 
 REPO = Path(__file__).resolve().parents[2]
 ENCLAVE = "/uvms"
-NODE_MODULES = ("uvms_plant", "uvms_planner", "uvms_controller", "uvms_bringup.recorder")
+NODE_MODULES = (
+    "uvms_plant",
+    "uvms_planner",
+    "uvms_controller",
+    "uvms_controller.allocator",
+    "uvms_bringup.recorder",
+)
 
 SECURED_NODE = """
 import rclpy
