@@ -254,7 +254,7 @@ def _compare(
             by[ODOMETRY.name][key], by[JOINT_STATES.name][key], names
         )
         if k == 0:
-            planner.reset(state)
+            planner.start(state)  # as the node: the path starts (and is anchored) here
         recorded_reference = [by[topic].get(key) for topic in PLANNER_OUTPUTS]
         try:
             plan = planner.update((key - t0) / _NS, state)
