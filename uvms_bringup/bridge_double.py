@@ -20,7 +20,8 @@ driver would: ``controller/thrusters`` (std_msgs/Float64MultiArray, one value pe
 the description YAML's order) as forces [N] or as ESC PWM [us] mapped back to thrust by the
 thrust curve (``--thrust-curve``, ThrustCurve.thrust: 0 N in the dead band), then to the body
 wrench τ_v = B u by the double's own thruster matrix (double_model); controller/wrench is then
-not read (controller/joint_effort still is).
+not read. ``--joint-effort-array`` reads the arm's command from ``controller/joint_effort_array``
+(Float64MultiArray in joint order, the ros2_control form) instead of controller/joint_effort.
 
 ``--start-position-m X Y Z`` and ``--start-yaw-deg PSI`` put the vehicle elsewhere than the
 scenario's initial state (map_ned position of the body origin [m], heading [deg]; the attitude
@@ -40,7 +41,7 @@ Faults for tests: ``--odometry-gap START DURATION`` publishes no odometry sample
 sample at or after T). ``--duration-s`` ends the run (exit 0); SIGINT ends it too. At exit one
 summary line goes to stdout (ticks, overruns, messages published).
 
-Messages cross the wire only through :func:`to_wire` and :func:`command_from_wire` (frames,
+Messages cross the wire only through :func:`to_wire` and the ``*_from_wire`` functions (frames,
 units, field layout). ``--frame-convention enu`` speaks REP-103 as mavros does: odometry of the
 FLU body in an ENU world (``--world-frame``, ``--body-frame``, default odom and base_link), the
 wrench read in FLU (msg_defs.convert.WireFrames); the nodes then need the same convention.
@@ -73,10 +74,11 @@ from msg_defs.convert import (
     joint_effort_from_msg,
     nanoseconds_to_stamp,
     state_to_messages,
-    tau_from_messages,
+    wrench_command_from_msg,
 )
 from msg_defs.topics import (
     EE_POSE,
+    JOINT_EFFORT_ARRAY,
     JOINT_EFFORT_COMMAND,
     JOINT_STATES,
     ODOMETRY,
@@ -170,6 +172,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="--thruster-input pwm: thrust-vs-PWM table, a file in config/description/ or a path",
     )
     add(
+        "--joint-effort-array",
+        action="store_true",
+        help="apply controller/joint_effort_array (Float64MultiArray in joint order, as "
+        "ros2_control's forward effort controllers take) instead of controller/joint_effort",
+    )
+    add(
         "--start-position-m",
         type=float,
         nargs=3,
@@ -236,31 +244,27 @@ def to_wire(
     return odometry if kind == ODOMETRY.name else joints
 
 
-def command_from_wire(
-    wrench: Any, joint_effort: Any, joint_names: Sequence[str], frames: WireFrames = NED_WIRE
+def wrench_from_wire(wrench: Any, frames: WireFrames = NED_WIRE) -> np.ndarray:
+    """τ_v (6,) (FSD body wrench) [N, N m] of a ``controller/wrench`` message in ``frames``."""
+    return wrench_command_from_msg(wrench, frames)
+
+
+def thruster_wrench_from_wire(
+    thrusters: Any, model: DoubleModel, curve: ThrustCurve | None
 ) -> np.ndarray:
-    """τ (6+n,) = [τ_v (FSD body wrench) [N, N m]; τ_q [N m]] of the two command messages."""
-    return tau_from_messages(wrench, joint_effort, joint_names, frames)
+    """τ_v = B u (6,) (FSD) [N, N m] of a ``controller/thrusters`` message: its values the
+    forces u [N], or (``curve`` given) ESC PWM [us] through the curve's thrust(w), mapped by the
+    model's own thrusters (DoubleModel.thruster_wrench)."""
+    values = array_from_msg(thrusters, model.thruster_matrix.shape[1], THRUSTER_COMMAND.name)
+    return model.thruster_wrench(values if curve is None else curve.thrust(values))
 
 
-def thrusts_from_wire(thrusters: Any, count: int, curve: ThrustCurve | None) -> np.ndarray:
-    """Thruster forces u (count,) [N] of a ``controller/thrusters`` message: its values as
-    forces, or (``curve`` given) as ESC PWM [us] through the curve's thrust(w)."""
-    values = array_from_msg(thrusters, count, THRUSTER_COMMAND.name)
-    return values if curve is None else curve.thrust(values)
-
-
-def thruster_command_from_wire(
-    thrusters: Any,
-    joint_effort: Any,
-    model: DoubleModel,
-    curve: ThrustCurve | None,
-) -> np.ndarray:
-    """τ (6+n,) = [B u (FSD) [N, N m]; τ_q [N m]] of ``controller/thrusters`` (forces, or PWM
-    with ``curve``) and ``controller/joint_effort``: the thrust mapped by the model's thrusters."""
-    u = thrusts_from_wire(thrusters, model.thruster_matrix.shape[1], curve)
-    tau_q = joint_effort_from_msg(joint_effort, model.joint_names)
-    return np.concatenate([model.thruster_wrench(u), tau_q])
+def joint_effort_from_wire(msg: Any, joint_names: Sequence[str], array: bool) -> np.ndarray:
+    """τ_q (n,) [N m] of ``controller/joint_effort`` (by name) or, ``array``, of
+    ``controller/joint_effort_array`` (Float64MultiArray in joint order)."""
+    if array:
+        return array_from_msg(msg, len(joint_names), JOINT_EFFORT_ARRAY.name)
+    return joint_effort_from_msg(msg, joint_names)
 
 
 def start_state(initial: UvmsState, options: argparse.Namespace) -> UvmsState:
@@ -354,7 +358,9 @@ class BridgeDouble:
         self._refusals = 0
         by_thrusters = options.thruster_input != "none"
         self._vehicle_topic = THRUSTER_COMMAND if by_thrusters else WRENCH_COMMAND
-        for topic in (self._vehicle_topic, JOINT_EFFORT_COMMAND):
+        self._joint_array = options.joint_effort_array
+        self._joint_topic = JOINT_EFFORT_ARRAY if self._joint_array else JOINT_EFFORT_COMMAND
+        for topic in (self._vehicle_topic, self._joint_topic):
             subscription(
                 self.node, topic, lambda msg, name=topic.name: self._on_command(name, msg)
             )
@@ -367,15 +373,15 @@ class BridgeDouble:
         self._latest[name] = msg
         if len(self._latest) < 2:
             return
-        vehicle, joints = (
-            self._latest[self._vehicle_topic.name],
-            self._latest[JOINT_EFFORT_COMMAND.name],
-        )
+        vehicle = self._latest[self._vehicle_topic.name]
+        joints = self._latest[self._joint_topic.name]
         try:
             if self._vehicle_topic is WRENCH_COMMAND:
-                tau = command_from_wire(vehicle, joints, self.model.joint_names, self.frames)
+                tau_v = wrench_from_wire(vehicle, self.frames)
             else:
-                tau = thruster_command_from_wire(vehicle, joints, self.model, self.curve)
+                tau_v = thruster_wrench_from_wire(vehicle, self.model, self.curve)
+            tau_q = joint_effort_from_wire(joints, self.model.joint_names, self._joint_array)
+            tau = np.concatenate([tau_v, tau_q])
         except MessageError as error:
             self._refusals += 1
             if self._refusals == 1:

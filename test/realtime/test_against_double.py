@@ -167,17 +167,18 @@ def _ee_references(by_topic):
 
 
 START_YAW_DEG = 60.0
-PWM = ("--thruster-input", "pwm")
+HARDWARE = ("--thruster-input", "pwm", "--joint-effort-array")  # the drivers' own forms
 PROMPT = ("--odometry-rate-hz", "100", "--odometry-delay-s", "0.0")  # later options win
 AWAY = ("--start-position-m", "1.5", "-2.0", "0.8", "--start-yaw-deg", str(START_YAW_DEG))
 
 
 def test_pwm_in_enu_from_wherever_the_vehicle_is_tracks_as_the_ned_wrench_loop(tmp_path):
-    """Issue 10's "done when": the double in ENU/FLU taking T200 PWM per thruster, the vehicle
-    started 2.6 m from the path's start A and turned by 60°, the planner placing the article's
-    path at the EE when it starts (trajectory_anchor: ee_at_arming); beside it the NED wrench
-    interface on the path from A. The anchored path is the arc moved and turned (to 1 mm), and
-    the EE follows it about as well as the NED wrench loop follows the absolute path."""
+    """Issue 10's "done when": the double in ENU/FLU taking T200 PWM per thruster (and the arm's
+    torques as the ros2_control Float64MultiArray), the vehicle started with its EE more than
+    2 m from the path's start A and turned by 60°, the planner placing the article's path at the
+    EE when it starts (trajectory_anchor: ee_at_arming); beside it the NED wrench interface from
+    the same start. The anchored path is the arc moved and turned (to 1 mm), and the EE follows
+    it about as well as the NED wrench loop does."""
     from uvms_model.scenario import load_scenario, scenario_path
     from uvms_planner.trajectory import AnchoredTrajectory, trajectory_from_config
 
@@ -196,11 +197,12 @@ def test_pwm_in_enu_from_wherever_the_vehicle_is_tracks_as_the_ned_wrench_loop(t
         RigSpec(
             out=tmp_path / "pwm" / "run",
             duration_s=duration,
-            double_options=(*DRIVERS, *PROMPT, "--frame-convention", "enu", *PWM, *AWAY),
+            double_options=(*DRIVERS, *PROMPT, "--frame-convention", "enu", *HARDWARE, *AWAY),
             planner={**ENU_NODES, **anchored},
             controller={
                 "odometry_timeout_s": ODOMETRY_TIMEOUT_S,
                 "thruster_output": "pwm",
+                "joint_effort_array": True,
                 **ENU_NODES,
             },
         )
@@ -231,8 +233,11 @@ def test_pwm_in_enu_from_wherever_the_vehicle_is_tracks_as_the_ned_wrench_loop(t
     # Tracking as the NED wrench interface tracks from the same start. Measured on this 2-core
     # machine under load 10-16 (16 s runs, EE RMS NED wrench / ENU PWM): 0.008 / 0.144,
     # 0.078 / 0.140 m; alone in a batch: NED wrench 0.043, 0.012; ENU wrench 0.035; NED PWM
-    # 0.082, 0.123; ENU PWM 0.059, 0.023, 0.109 m (the real-time loop is near a limit cycle and
+    # 0.082, 0.123; ENU PWM 0.059, 0.023, 0.109 m; with the joint array, load ~10: 0.005 /
+    # 0.009 m (EE max 0.016 / 0.046 m) (the real-time loop is near a limit cycle and
     # varies with the load, issue 9; per thruster the saturation is the allocation's, not the
-    # double's per-axis box). Two thrusters swapped in the double: RMS 0.43 m, max 1.43 m.
+    # double's per-axis box). Two thrusters swapped in the double (a wrong channel order):
+    # 0.20 m RMS, 0.74 m max beside 0.005 m NED (and 0.43 / 1.43 m with 20 ms delayed odometry):
+    # the bound catches it, by a small margin; a heavily loaded machine came close from below.
     assert pwm.metrics["ee_rms_m"] < 2.0 * ned.metrics["ee_rms_m"] + 0.15
     assert pwm.metrics["ee_max_m"] < 1.0

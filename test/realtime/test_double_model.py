@@ -8,8 +8,9 @@ from uvms_bringup.bridge_double import (
     Schedule,
     build_parser,
     checked_options,
+    joint_effort_from_wire,
     start_state,
-    thruster_command_from_wire,
+    thruster_wrench_from_wire,
 )
 from uvms_bringup.double_model import DoubleModel
 from uvms_controller.outputs import thruster_commands_from_parameters
@@ -111,20 +112,24 @@ def test_the_controllers_pwm_comes_back_as_its_wrench(scenario, tau_v):
     """Controller: τ_v -> allocation -> T200 PWM; double: PWM -> thrust (the curve's inverse)
     -> B u. Within the thrusters' reach nothing is lost (up to the table's interpolation)."""
     model = _model(scenario)
-    _, effort = tau_to_messages(np.r_[tau_v, 1.0, -2.0, 3.0], model.joint_names, 0.0)
-    tau = thruster_command_from_wire(
-        _pwm_message(scenario, tau_v), effort, model, default_thrust_curve()
-    )
-    np.testing.assert_allclose(tau[:6], tau_v, atol=1e-9)
-    np.testing.assert_array_equal(tau[6:], [1.0, -2.0, 3.0])
+    tau = thruster_wrench_from_wire(_pwm_message(scenario, tau_v), model, default_thrust_curve())
+    np.testing.assert_allclose(tau, tau_v, atol=1e-9)
 
 
 def test_neutral_pwm_is_no_wrench(scenario):
     model = _model(scenario)
-    _, effort = tau_to_messages(np.zeros(9), model.joint_names, 0.0)
     neutral = array_to_msg(np.full(8, 1500.0), "thrusters", "controller/thrusters")
-    tau = thruster_command_from_wire(neutral, effort, model, default_thrust_curve())
+    tau = thruster_wrench_from_wire(neutral, model, default_thrust_curve())
     np.testing.assert_array_equal(tau, 0.0)
+
+
+def test_the_arm_command_is_read_by_name_or_as_the_ros2_control_array(scenario):
+    model = _model(scenario)
+    names = model.joint_names
+    _, by_name = tau_to_messages(np.r_[np.zeros(6), 1.0, -2.0, 3.0], names, 0.0)
+    array = array_to_msg([1.0, -2.0, 3.0], "joints", "controller/joint_effort_array")
+    for msg, is_array in ((by_name, False), (array, True)):
+        np.testing.assert_array_equal(joint_effort_from_wire(msg, names, is_array), [1, -2, 3])
 
 
 def test_the_vehicle_can_start_elsewhere(scenario):
