@@ -233,20 +233,25 @@ def test_realtime_plant_uses_the_failsafe_when_commands_are_old(ros: Any) -> Non
     )
 
 
-@pytest.mark.parametrize("role", ["planner", "controller"])
+@pytest.mark.parametrize("role", ["planner", "controller", "allocator"])
 def test_the_vehicle_parameter_files_start_the_nodes_disarmed_in_enu(ros: Any, role: str) -> None:
     """config/params/vehicle/<role>.yaml is a valid override set (as --params-file gives it)."""
+    from uvms_controller.allocator import AllocatorNode
     from uvms_model.paths import config_dir
     from uvms_planner.node import PlannerNode
 
     path = config_dir() / "params" / "vehicle" / f"{role}.yaml"
     values = yaml.safe_load(path.read_text())[f"uvms_{role}"]["ros__parameters"]
-    # The file's SCHED_FIFO priority and CPU affinity would apply to this test's main thread.
-    values.update(realtime_priority=0, cpu_affinity="all")
+    if role != "allocator":
+        # The file's SCHED_FIFO priority and CPU affinity would apply to this test's main thread.
+        values.update(realtime_priority=0, cpu_affinity="all")
     overrides = [Parameter(name, value=value) for name, value in values.items()]
-    cls = ControllerNode if role == "controller" else PlannerNode
+    cls = {"controller": ControllerNode, "planner": PlannerNode, "allocator": AllocatorNode}[role]
     node = ros.add(cls(context=ros.context, parameter_overrides=overrides))
     assert node._frames.enu and node._frames.world == "odom"
+    if role == "allocator":
+        return
     assert node.get_parameter("mode").value == "realtime"
-    if role == "controller":
-        assert not node._armed
+    assert not node._armed
+    if role == "planner":
+        assert node._planner.config.trajectory_anchor == "ee_at_arming"
