@@ -15,7 +15,19 @@ and behaves as two drivers would:
   double_model; a bad command message is refused with one line on stderr, the last good one held;
 * ground truth ``plant/ee_pose`` at ``--ee-pose-rate-hz`` (0: none), stamped when sampled.
 
-The vehicle is held at the scenario's initial state (as by hand, before the loop takes over) until
+``--thruster-input force | pwm`` drives the vehicle per thruster instead, as a vehicle's ESC
+driver would: ``controller/thrusters`` (std_msgs/Float64MultiArray, one value per thruster in
+the description YAML's order) as forces [N] or as ESC PWM [us] mapped back to thrust by the
+thrust curve (``--thrust-curve``, ThrustCurve.thrust: 0 N in the dead band), then to the body
+wrench τ_v = B u by the double's own thruster matrix (double_model); controller/wrench is then
+not read. ``--joint-effort-array`` reads the arm's command from ``controller/joint_effort_array``
+(Float64MultiArray in joint order, the ros2_control form) instead of controller/joint_effort.
+
+``--start-position-m X Y Z`` and ``--start-yaw-deg PSI`` put the vehicle elsewhere than the
+scenario's initial state (map_ned position of the body origin [m], heading [deg]; the attitude
+otherwise and the joints the scenario's), e.g. away from the start of its EE path.
+
+The vehicle is held at its initial state (as by hand, before the loop takes over) until
 the first command with a non-zero wrench arrives, which the controller's failsafe (zero wrench)
 never sends; the sensors publish meanwhile. ``--no-hold`` integrates from the start instead.
 
@@ -29,7 +41,7 @@ Faults for tests: ``--odometry-gap START DURATION`` publishes no odometry sample
 sample at or after T). ``--duration-s`` ends the run (exit 0); SIGINT ends it too. At exit one
 summary line goes to stdout (ticks, overruns, messages published).
 
-Messages cross the wire only through :func:`to_wire` and :func:`command_from_wire` (frames,
+Messages cross the wire only through :func:`to_wire` and the ``*_from_wire`` functions (frames,
 units, field layout). ``--frame-convention enu`` speaks REP-103 as mavros does: odometry of the
 FLU body in an ENU world (``--world-frame``, ``--body-frame``, default odom and base_link), the
 wrench read in FLU (msg_defs.convert.WireFrames); the nodes then need the same convention.
@@ -57,18 +69,36 @@ from msg_defs.convert import (
     NED_WIRE,
     MessageError,
     WireFrames,
+    array_from_msg,
     ee_pose_to_msg,
+    joint_effort_from_msg,
     nanoseconds_to_stamp,
     state_to_messages,
-    tau_from_messages,
+    wrench_command_from_msg,
 )
-from msg_defs.topics import EE_POSE, JOINT_EFFORT_COMMAND, JOINT_STATES, ODOMETRY, WRENCH_COMMAND
+from msg_defs.topics import (
+    EE_POSE,
+    JOINT_EFFORT_ARRAY,
+    JOINT_EFFORT_COMMAND,
+    JOINT_STATES,
+    ODOMETRY,
+    THRUSTER_COMMAND,
+    WRENCH_COMMAND,
+)
 from uvms_bringup.double_model import DoubleModel
 from uvms_model.frames import quaternion_from_rotation_vector, quaternion_multiply
 from uvms_model.state import UvmsState
+from uvms_model.thrust_curve import (
+    DEFAULT_CURVE,
+    ThrustCurve,
+    ThrustCurveError,
+    load_thrust_curve,
+    thrust_curve_path,
+)
 
 NODE_NAME: Final = "uvms_bridge_double"
 NS: Final = 1_000_000_000
+THRUSTER_INPUTS: Final = ("none", "force", "pwm")
 
 
 @dataclass(frozen=True)
@@ -129,6 +159,32 @@ def build_parser() -> argparse.ArgumentParser:
         help="publish no odometry sampled in [START, START + DURATION) [s after the start]",
     )
     add("--nan-odometry-at", type=float, metavar="T", help="one NaN odometry at T [s]")
+    add(
+        "--thruster-input",
+        choices=THRUSTER_INPUTS,
+        default="none",
+        help="none: apply controller/wrench; force, pwm: apply controller/thrusters as forces "
+        "[N] or ESC PWM [us] per thruster (default none)",
+    )
+    add(
+        "--thrust-curve",
+        default=DEFAULT_CURVE,
+        help="--thruster-input pwm: thrust-vs-PWM table, a file in config/description/ or a path",
+    )
+    add(
+        "--joint-effort-array",
+        action="store_true",
+        help="apply controller/joint_effort_array (Float64MultiArray in joint order, as "
+        "ros2_control's forward effort controllers take) instead of controller/joint_effort",
+    )
+    add(
+        "--start-position-m",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        help="the vehicle's start in map_ned [m] (default: the scenario's)",
+    )
+    add("--start-yaw-deg", type=float, help="the vehicle's start heading [deg] (NED yaw)")
     add("--frame-convention", choices=CONVENTIONS, default="ned", help="frames on the wire")
     add("--world-frame", help="odometry frame_id (default: map_ned for ned, odom for enu)")
     add("--body-frame", help="body frame (default: base_link_fsd for ned, base_link for enu)")
@@ -143,6 +199,9 @@ def checked_options(options: argparse.Namespace) -> str | None:
             return f"--{name.replace('_', '-')}: {value} (must be > 0)"
     if not (math.isfinite(options.ee_pose_rate_hz) and options.ee_pose_rate_hz >= 0):
         return f"--ee-pose-rate-hz: {options.ee_pose_rate_hz} (must be >= 0)"
+    start = [*(options.start_position_m or ()), options.start_yaw_deg or 0.0]
+    if not all(math.isfinite(value) for value in start):
+        return f"--start-position-m / --start-yaw-deg: {start} (must be finite)"
     for name in (
         "odometry_delay_s",
         "joint_states_offset_s",
@@ -185,11 +244,37 @@ def to_wire(
     return odometry if kind == ODOMETRY.name else joints
 
 
-def command_from_wire(
-    wrench: Any, joint_effort: Any, joint_names: Sequence[str], frames: WireFrames = NED_WIRE
+def wrench_from_wire(wrench: Any, frames: WireFrames = NED_WIRE) -> np.ndarray:
+    """τ_v (6,) (FSD body wrench) [N, N m] of a ``controller/wrench`` message in ``frames``."""
+    return wrench_command_from_msg(wrench, frames)
+
+
+def thruster_wrench_from_wire(
+    thrusters: Any, model: DoubleModel, curve: ThrustCurve | None
 ) -> np.ndarray:
-    """τ (6+n,) = [τ_v (FSD body wrench) [N, N m]; τ_q [N m]] of the two command messages."""
-    return tau_from_messages(wrench, joint_effort, joint_names, frames)
+    """τ_v = B u (6,) (FSD) [N, N m] of a ``controller/thrusters`` message: its values the
+    forces u [N], or (``curve`` given) ESC PWM [us] through the curve's thrust(w), mapped by the
+    model's own thrusters (DoubleModel.thruster_wrench)."""
+    values = array_from_msg(thrusters, model.thruster_matrix.shape[1], THRUSTER_COMMAND.name)
+    return model.thruster_wrench(values if curve is None else curve.thrust(values))
+
+
+def joint_effort_from_wire(msg: Any, joint_names: Sequence[str], array: bool) -> np.ndarray:
+    """τ_q (n,) [N m] of ``controller/joint_effort`` (by name) or, ``array``, of
+    ``controller/joint_effort_array`` (Float64MultiArray in joint order)."""
+    if array:
+        return array_from_msg(msg, len(joint_names), JOINT_EFFORT_ARRAY.name)
+    return joint_effort_from_msg(msg, joint_names)
+
+
+def start_state(initial: UvmsState, options: argparse.Namespace) -> UvmsState:
+    """The scenario's initial state with --start-position-m and --start-yaw-deg applied."""
+    eta = initial.eta.copy()
+    if options.start_position_m is not None:
+        eta[:3] = options.start_position_m
+    if options.start_yaw_deg is not None:
+        eta[5] = math.radians(options.start_yaw_deg)
+    return UvmsState.from_eta(eta, initial.q, initial.nu, initial.q_dot)
 
 
 # --- sampling and noise --------------------------------------------------------------------------
@@ -250,8 +335,13 @@ class BridgeDouble:
             0.0 if quiet else scenario.payload.volume_m3,
             scenario.description.tool_rotation,
         )
-        start = scenario.initial_state
+        start = start_state(scenario.initial_state, options)
         self.model.set_state(start.p, start.quat, start.q, start.nu, start.q_dot)
+        self.curve: ThrustCurve | None = None
+        if options.thruster_input != "none":
+            self.model.driven_by_thrusters()
+        if options.thruster_input == "pwm":
+            self.curve = load_thrust_curve(thrust_curve_path(options.thrust_curve))
         self.options = options
         self.noise = Noise(
             **{key: getattr(options, f"noise_{key}") for key in Noise.__dataclass_fields__}
@@ -266,7 +356,11 @@ class BridgeDouble:
         self._lock = threading.Lock()
         self._commands: deque[tuple[int, np.ndarray]] = deque()
         self._refusals = 0
-        for topic in (WRENCH_COMMAND, JOINT_EFFORT_COMMAND):
+        by_thrusters = options.thruster_input != "none"
+        self._vehicle_topic = THRUSTER_COMMAND if by_thrusters else WRENCH_COMMAND
+        self._joint_array = options.joint_effort_array
+        self._joint_topic = JOINT_EFFORT_ARRAY if self._joint_array else JOINT_EFFORT_COMMAND
+        for topic in (self._vehicle_topic, self._joint_topic):
             subscription(
                 self.node, topic, lambda msg, name=topic.name: self._on_command(name, msg)
             )
@@ -279,13 +373,15 @@ class BridgeDouble:
         self._latest[name] = msg
         if len(self._latest) < 2:
             return
+        vehicle = self._latest[self._vehicle_topic.name]
+        joints = self._latest[self._joint_topic.name]
         try:
-            tau = command_from_wire(
-                self._latest[WRENCH_COMMAND.name],
-                self._latest[JOINT_EFFORT_COMMAND.name],
-                self.model.joint_names,
-                self.frames,
-            )
+            if self._vehicle_topic is WRENCH_COMMAND:
+                tau_v = wrench_from_wire(vehicle, self.frames)
+            else:
+                tau_v = thruster_wrench_from_wire(vehicle, self.model, self.curve)
+            tau_q = joint_effort_from_wire(joints, self.model.joint_names, self._joint_array)
+            tau = np.concatenate([tau_v, tau_q])
         except MessageError as error:
             self._refusals += 1
             if self._refusals == 1:
@@ -434,6 +530,9 @@ def main(args: list[str] | None = None) -> int:
                 executor.spin_once(timeout_sec=0.05)
         double.stop.set()
         thread.join(timeout=2.0)
+    except ThrustCurveError as error:
+        print(f"{NODE_NAME}: --thrust-curve {options.thrust_curve}: {error}", file=sys.stderr)
+        return 2
     except (ScenarioError, OSError) as error:
         print(f"{NODE_NAME}: --scenario {options.scenario}: {error}", file=sys.stderr)
         return 2
