@@ -122,6 +122,18 @@ PLANNER_RULES: Final = {
         "this far ahead, theta + T theta_dot (0: the article's theta)",
         "s",
     ),
+    "pitch_guard_on_deg": non_negative(
+        "our extension (docs/math.md), the pitch guard: alpha_VA >= g, g rising from 0 at this "
+        "|predicted pitch| (theta + T_g theta_dot)",
+        "deg",
+    ),
+    "pitch_guard_full_deg": non_negative(
+        "the pitch guard: g = 1 from this |predicted pitch| on (> the on angle; 0: no guard)",
+        "deg",
+    ),
+    "pitch_guard_lead_s": non_negative(
+        "the pitch guard: T_g of its predicted pitch theta + T_g theta_dot", "s"
+    ),
 }
 """The schema of PlannerConfig (the ``uvms_planner`` block of config/params/planner.yaml): read
 by PlannerConfig.from_params and declared as the node's ROS parameters (uvms_planner.parameters).
@@ -154,13 +166,23 @@ class PlannerConfig:
     gain_source: str
     fixed_gains: np.ndarray
     pitch_lead_s: float
+    pitch_guard_on_deg: float
+    pitch_guard_full_deg: float
+    pitch_guard_lead_s: float
 
     @classmethod
     def from_params(cls, params: Mapping[str, Any]) -> PlannerConfig:
         """Validate a flat parameter mapping (the ``ros__parameters`` of uvms_planner) by
         PLANNER_RULES: every key present, none other, each keeping its rule."""
         reader = ConfigReader(params, PlannerConfigError, "planner")
-        return cls(**reader.read_all(PLANNER_RULES))
+        config = cls(**reader.read_all(PLANNER_RULES))
+        on, full = config.pitch_guard_on_deg, config.pitch_guard_full_deg
+        if full != 0.0 and full <= on:
+            raise PlannerConfigError(
+                f"planner: pitch_guard_full_deg ({full}) must exceed pitch_guard_on_deg ({on}), "
+                "or be 0 (no guard)"
+            )
+        return config
 
 
 @dataclass(frozen=True)
@@ -178,6 +200,16 @@ def led_pitch(rpy: np.ndarray, omega_body: np.ndarray, lead_s: float) -> float:
     roll, pitch = float(rpy[0]), float(rpy[1])
     pitch_rate = float(omega_body[1]) * np.cos(roll) - float(omega_body[2]) * np.sin(roll)
     return pitch + lead_s * pitch_rate
+
+
+def pitch_guard(predicted_pitch: float, on_deg: float, full_deg: float) -> float:
+    """The pitch guard's floor g ∈ [0, 1] of α_VA (our extension, docs/math.md): 0 while the
+    predicted pitch |θ + T_g θ̇| [rad] is below on_deg, 1 from full_deg [deg] on, linear between;
+    full_deg = 0 turns the guard off (always 0)."""
+    if full_deg == 0.0:
+        return 0.0
+    angle = abs(float(np.degrees(predicted_pitch)))
+    return float(np.clip((angle - on_deg) / (full_deg - on_deg), 0.0, 1.0))
 
 
 class TaskPriorityPlanner:
@@ -247,13 +279,17 @@ class TaskPriorityPlanner:
         w = None if weights is None else a.restrict_weights(weights)
         return a.S @ damped_pinv(a.restrict_jacobian(J), w, c.dls_epsilon, c.dls_lambda_max)
 
-    def _fuzzy_gains(self, q: np.ndarray, theta: float) -> tuple[np.ndarray, Any]:
-        """[α_JL, α_VA, β] through the first-order output filter, and the raw evaluation."""
+    def _fuzzy_gains(self, q: np.ndarray, theta: float, guard: float) -> tuple[np.ndarray, Any]:
+        """[α_JL, α_VA, β] through the first-order output filter, α_VA raised to at least the
+        pitch guard's floor ``guard`` (after the filter, which then lets it decay smoothly), and
+        the raw evaluation."""
         d = self.joint_limit_task.distances(q)
         out = self.network.evaluate(float(d[0]), float(d[1]), theta)
         raw = np.array([out.alpha_jl, out.alpha_va, out.beta], dtype=float)
         if self.config.gain_source == "fixed":
-            return self.config.fixed_gains, out
+            gains = self.config.fixed_gains.copy()
+            gains[1] = max(gains[1], guard)
+            return gains, out
         if self.config.beta_source == "rule":
             c = self.config
             raw[2] = c.beta_0 + (1.0 - c.beta_0) * max(raw[0], raw[1]) * c.c_beta
@@ -262,6 +298,7 @@ class TaskPriorityPlanner:
         else:
             T = self.config.fuzzy_filter_time_constant_s
             self._gains = self._gains + self.dt / (T + self.dt) * (raw - self._gains)
+        self._gains[1] = max(self._gains[1], guard)
         return self._gains, out
 
     def update(self, t: float, measured: UvmsState, dt: float | None = None) -> PlannerOutput:
@@ -297,7 +334,12 @@ class TaskPriorityPlanner:
         else:
             eta = np.concatenate([p, rpy_from_rotation(rotation_from_quaternion(quat))])
             omega = measured.nu[3:] if c.feedback == "measured" else self._zeta_r[3:6]
-            gains, fuzzy = self._fuzzy_gains(q, led_pitch(eta[3:], omega, c.pitch_lead_s))
+            guard = pitch_guard(
+                led_pitch(eta[3:], omega, c.pitch_guard_lead_s),
+                c.pitch_guard_on_deg,
+                c.pitch_guard_full_deg,
+            )
+            gains, fuzzy = self._fuzzy_gains(q, led_pitch(eta[3:], omega, c.pitch_lead_s), guard)
             alpha_jl, alpha_va, beta = gains
             weights = joint_limit_weights(
                 q, q_dot, self.description.q_min, self.description.q_max, c.jl_rate_band
@@ -328,6 +370,7 @@ class TaskPriorityPlanner:
             internals.update(
                 alpha_jl=float(alpha_jl),
                 alpha_va=float(alpha_va),
+                pitch_guard=guard,
                 beta=float(beta),
                 sigma_jl_q2=float(sigma_jl[0]),
                 sigma_jl_q3=float(sigma_jl[1]),

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from uvms_bringup.closed_loop import run_case
-from uvms_model.paths import config_dir
+from uvms_model.paths import config_dir, ros_parameters
 from uvms_model.scenario import load_scenario
 
 ENVELOPE = sorted((config_dir() / "scenarios" / "envelope").glob("*.yaml"))
@@ -37,3 +37,20 @@ def test_the_first_seconds_of_the_helix_member_track_within_two_centimetres():
     assert travelled > 0.05  # the helix moved the reference: not a run at rest
     assert result.metrics["ee_position_error_rms_m"] < 0.02
     assert result.metrics["joint_limit_violation_s"] == 0.0
+
+
+def test_the_pitch_guard_keeps_the_pitch_under_15_degrees_through_the_3kg_grab():
+    """Our extension (docs/math.md): after the grab at 10 s q2 comes within 8 deg of its limit,
+    the network keeps α_VA near 0 (JL close) and the vehicle pitches past 15 deg without the
+    guard (18.6 deg at 12 s); with the guard it stays under 15 deg and the EE still tracks."""
+    scenario = load_scenario(config_dir() / "scenarios" / "envelope" / "payload_3kg_midrun.yaml")
+    short = dataclasses.replace(scenario, duration_s=14.0)
+    params = ros_parameters("uvms_planner")
+    pitch = {}
+    for full in (0.0, params["pitch_guard_full_deg"]):
+        result = run_case(
+            short, "proposed_c1", planner_params={**params, "pitch_guard_full_deg": full}
+        )
+        pitch[full] = result.metrics["vehicle_pitch_max_abs_deg"]
+        assert result.metrics["ee_position_error_final_m"] < 0.02
+    assert pitch[0.0] > 15.0 > pitch[params["pitch_guard_full_deg"]]
