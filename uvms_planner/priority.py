@@ -37,6 +37,7 @@ import pinocchio as pin
 from uvms_model.config_reader import (
     ConfigReader,
     choice,
+    flag,
     in_range,
     non_negative,
     positive,
@@ -122,14 +123,14 @@ PLANNER_RULES: Final = {
         "this far ahead, theta + T theta_dot (0: the article's theta)",
         "s",
     ),
-    "pitch_guard_on_deg": non_negative(
-        "our extension (docs/math.md), the pitch guard: alpha_VA >= g, g rising from 0 at this "
-        "|predicted pitch| (theta + T_g theta_dot)",
-        "deg",
+    "pitch_guard": flag(
+        "our extension (docs/math.md), the pitch guard: alpha_VA >= g(|theta + T_g theta_dot|)"
     ),
-    "pitch_guard_full_deg": non_negative(
-        "the pitch guard: g = 1 from this |predicted pitch| on (> the on angle; 0: no guard)",
-        "deg",
+    "pitch_guard_on_deg": non_negative(
+        "the pitch guard: g rises from 0 at this |predicted pitch|", "deg"
+    ),
+    "pitch_guard_band_deg": positive(
+        "the pitch guard: g reaches 1 this far above pitch_guard_on_deg", "deg"
     ),
     "pitch_guard_lead_s": non_negative(
         "the pitch guard: T_g of its predicted pitch theta + T_g theta_dot", "s"
@@ -166,8 +167,9 @@ class PlannerConfig:
     gain_source: str
     fixed_gains: np.ndarray
     pitch_lead_s: float
+    pitch_guard: bool
     pitch_guard_on_deg: float
-    pitch_guard_full_deg: float
+    pitch_guard_band_deg: float
     pitch_guard_lead_s: float
 
     @classmethod
@@ -175,14 +177,7 @@ class PlannerConfig:
         """Validate a flat parameter mapping (the ``ros__parameters`` of uvms_planner) by
         PLANNER_RULES: every key present, none other, each keeping its rule."""
         reader = ConfigReader(params, PlannerConfigError, "planner")
-        config = cls(**reader.read_all(PLANNER_RULES))
-        on, full = config.pitch_guard_on_deg, config.pitch_guard_full_deg
-        if full != 0.0 and full <= on:
-            raise PlannerConfigError(
-                f"planner: pitch_guard_full_deg ({full}) must exceed pitch_guard_on_deg ({on}), "
-                "or be 0 (no guard)"
-            )
-        return config
+        return cls(**reader.read_all(PLANNER_RULES))
 
 
 @dataclass(frozen=True)
@@ -202,14 +197,12 @@ def led_pitch(rpy: np.ndarray, omega_body: np.ndarray, lead_s: float) -> float:
     return pitch + lead_s * pitch_rate
 
 
-def pitch_guard(predicted_pitch: float, on_deg: float, full_deg: float) -> float:
+def pitch_guard(predicted_pitch: float, on_deg: float, band_deg: float) -> float:
     """The pitch guard's floor g ∈ [0, 1] of α_VA (our extension, docs/math.md): 0 while the
-    predicted pitch |θ + T_g θ̇| [rad] is below on_deg, 1 from full_deg [deg] on, linear between;
-    full_deg = 0 turns the guard off (always 0)."""
-    if full_deg == 0.0:
-        return 0.0
+    predicted pitch |θ + T_g θ̇| [rad] is below on_deg [deg], 1 from on_deg + band_deg on
+    (band_deg > 0), linear between."""
     angle = abs(float(np.degrees(predicted_pitch)))
-    return float(np.clip((angle - on_deg) / (full_deg - on_deg), 0.0, 1.0))
+    return float(np.clip((angle - on_deg) / band_deg, 0.0, 1.0))
 
 
 class TaskPriorityPlanner:
@@ -334,11 +327,13 @@ class TaskPriorityPlanner:
         else:
             eta = np.concatenate([p, rpy_from_rotation(rotation_from_quaternion(quat))])
             omega = measured.nu[3:] if c.feedback == "measured" else self._zeta_r[3:6]
-            guard = pitch_guard(
-                led_pitch(eta[3:], omega, c.pitch_guard_lead_s),
-                c.pitch_guard_on_deg,
-                c.pitch_guard_full_deg,
-            )
+            guard = 0.0
+            if c.pitch_guard:
+                guard = pitch_guard(
+                    led_pitch(eta[3:], omega, c.pitch_guard_lead_s),
+                    c.pitch_guard_on_deg,
+                    c.pitch_guard_band_deg,
+                )
             gains, fuzzy = self._fuzzy_gains(q, led_pitch(eta[3:], omega, c.pitch_lead_s), guard)
             alpha_jl, alpha_va, beta = gains
             weights = joint_limit_weights(

@@ -23,9 +23,10 @@ uvms_planner:
     fixed_gains: [1.0, 1.0, 0.2]   # [alpha_jl, alpha_va, beta] when gain_source is fixed
     pitch_lead_s: 0.0         # our extension (docs/math.md): fuzzy pitch input theta + T theta_dot [s]; 0: off (the article)
     # Our extension (docs/math.md), the pitch guard: alpha_VA >= g, g = 0 below pitch_guard_on_deg
-    # of |theta + T_g theta_dot|, 1 from pitch_guard_full_deg on (0: no guard; the envelope's bound is 15 deg)
+    # of |theta + T_g theta_dot|, 1 from on + band on (the envelope's pitch bound is 15 deg)
+    pitch_guard: true
     pitch_guard_on_deg: 10.0
-    pitch_guard_full_deg: 13.0
+    pitch_guard_band_deg: 3.0
     pitch_guard_lead_s: 0.5   # T_g ~ the filter's 0.2 s + 1/k_va: the time the pitch task needs to act [s]
 
 # The planner's ROS shell (uvms_planner/node.py). A wildcard block, so that the block above stays

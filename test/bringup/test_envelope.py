@@ -47,10 +47,8 @@ def test_the_pitch_guard_keeps_the_pitch_under_15_degrees_through_the_3kg_grab()
     short = dataclasses.replace(scenario, duration_s=14.0)
     params = ros_parameters("uvms_planner")
     pitch = {}
-    for full in (0.0, params["pitch_guard_full_deg"]):
-        result = run_case(
-            short, "proposed_c1", planner_params={**params, "pitch_guard_full_deg": full}
-        )
-        pitch[full] = result.metrics["vehicle_pitch_max_abs_deg"]
+    for guard in (False, True):
+        result = run_case(short, "proposed_c1", planner_params={**params, "pitch_guard": guard})
+        pitch[guard] = result.metrics["vehicle_pitch_max_abs_deg"]
         assert result.metrics["ee_position_error_final_m"] < 0.02
-    assert pitch[0.0] > 15.0 > pitch[params["pitch_guard_full_deg"]]
+    assert pitch[False] > 15.0 > pitch[True]

@@ -278,6 +278,10 @@ def test_every_core_parameter_descriptor_is_the_rule_the_yaml_reader_enforces(
         if descriptor.type == ParameterType.PARAMETER_STRING:
             assert not accepted(""), name
             continue
+        if descriptor.type == ParameterType.PARAMETER_BOOL:
+            assert accepted(True) and accepted(False), name
+            assert not accepted(1.0) and not accepted("true"), name
+            continue
         assert not accepted(math.nan), name
         (bounds,) = descriptor.floating_point_range
         if math.isfinite(bounds.from_value):

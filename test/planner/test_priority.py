@@ -141,7 +141,7 @@ def test_internals_expose_memberships_rules_and_gains(scenario):
         ({"beta_0": 1.5}, "beta_0"),
         ({"fixed_gains": [0.0, 2.0, 0.0]}, "fixed_gains"),
         ({"colour": 1}, "colour"),
-        ({"pitch_guard_on_deg": 12.0, "pitch_guard_full_deg": 12.0}, "pitch_guard_full_deg"),
+        ({"pitch_guard_band_deg": 0.0}, "pitch_guard_band_deg"),
         ({"pitch_guard_lead_s": -1.0}, "pitch_guard_lead_s"),
     ],
 )
@@ -240,14 +240,13 @@ def test_pitch_lead_raises_alpha_va_only_while_the_pitch_grows(scenario):
     assert alphas[2.0, 0.1] > alphas[0.0, 0.1] + 0.1
 
 
-def test_pitch_guard_is_zero_below_its_on_angle_one_above_its_full_angle_and_linear_between():
-    on, full = 10.0, 13.0
-    assert pitch_guard(np.deg2rad(9.9), on, full) == 0.0
-    assert pitch_guard(np.deg2rad(-11.5), on, full) == pytest.approx(0.5)  # |θ|: either sign
-    assert pitch_guard(np.deg2rad(11.5), on, full) == pytest.approx(0.5)
-    assert pitch_guard(np.deg2rad(13.0), on, full) == 1.0
-    assert pitch_guard(np.deg2rad(40.0), on, full) == 1.0
-    assert pitch_guard(np.deg2rad(40.0), on, 0.0) == 0.0  # full = 0: no guard
+def test_pitch_guard_is_zero_below_its_on_angle_one_above_its_band_and_linear_between():
+    on, band = 10.0, 3.0
+    assert pitch_guard(np.deg2rad(9.9), on, band) == 0.0
+    assert pitch_guard(np.deg2rad(-11.5), on, band) == pytest.approx(0.5)  # |θ|: either sign
+    assert pitch_guard(np.deg2rad(11.5), on, band) == pytest.approx(0.5)
+    assert pitch_guard(np.deg2rad(13.0), on, band) == 1.0
+    assert pitch_guard(np.deg2rad(40.0), on, band) == 1.0
 
 
 def _near_limit_pitched(scenario, pitch_deg, pitch_rate=0.0):
@@ -272,16 +271,16 @@ def test_pitch_guard_raises_alpha_va_near_the_pitch_bound_while_a_joint_is_near_
     ranked above VA) even at 14 deg of pitch; the guard lifts it to 1, and does nothing at a
     pitch well inside the bound."""
     pitched = _near_limit_pitched(scenario, 14.0)
-    assert _alpha_va(scenario, pitched, pitch_guard_full_deg=0.0) < 0.1
+    assert _alpha_va(scenario, pitched, pitch_guard=False) < 0.1
     assert _alpha_va(scenario, pitched) == 1.0
     level = _near_limit_pitched(scenario, 5.0)
-    assert _alpha_va(scenario, level) == _alpha_va(scenario, level, pitch_guard_full_deg=0.0)
+    assert _alpha_va(scenario, level) == _alpha_va(scenario, level, pitch_guard=False)
 
 
 def test_pitch_guard_acts_on_the_predicted_pitch(scenario):
     """8 deg of pitch: below the guard at rest, inside it while pitching away at 0.15 rad/s
     (8 + 0.5 s x 8.6 deg/s = 12.3 deg), not while pitching back."""
-    off = _alpha_va(scenario, _near_limit_pitched(scenario, 8.0), pitch_guard_full_deg=0.0)
+    off = _alpha_va(scenario, _near_limit_pitched(scenario, 8.0), pitch_guard=False)
     assert _alpha_va(scenario, _near_limit_pitched(scenario, 8.0)) == off
     growing = _alpha_va(scenario, _near_limit_pitched(scenario, 8.0, 0.15))
     assert growing == pytest.approx((12.3 - 10.0) / 3.0, abs=0.02)
