@@ -37,6 +37,7 @@ import pinocchio as pin
 from uvms_model.config_reader import (
     ConfigReader,
     choice,
+    flag,
     in_range,
     non_negative,
     positive,
@@ -131,6 +132,18 @@ PLANNER_RULES: Final = {
         "initial heading; shape, timing and gravity direction kept)",
         read_only=True,
     ),
+    "pitch_guard": flag(
+        "our extension (docs/math.md), the pitch guard: alpha_VA >= g(|theta + T_g theta_dot|)"
+    ),
+    "pitch_guard_on_deg": non_negative(
+        "the pitch guard: g rises from 0 at this |predicted pitch|", "deg"
+    ),
+    "pitch_guard_band_deg": positive(
+        "the pitch guard: g reaches 1 this far above pitch_guard_on_deg", "deg"
+    ),
+    "pitch_guard_lead_s": non_negative(
+        "the pitch guard: T_g of its predicted pitch theta + T_g theta_dot", "s"
+    ),
 }
 """The schema of PlannerConfig (the ``uvms_planner`` block of config/params/planner.yaml): read
 by PlannerConfig.from_params and declared as the node's ROS parameters (uvms_planner.parameters).
@@ -164,6 +177,10 @@ class PlannerConfig:
     fixed_gains: np.ndarray
     pitch_lead_s: float
     trajectory_anchor: str
+    pitch_guard: bool
+    pitch_guard_on_deg: float
+    pitch_guard_band_deg: float
+    pitch_guard_lead_s: float
 
     @classmethod
     def from_params(cls, params: Mapping[str, Any]) -> PlannerConfig:
@@ -188,6 +205,14 @@ def led_pitch(rpy: np.ndarray, omega_body: np.ndarray, lead_s: float) -> float:
     roll, pitch = float(rpy[0]), float(rpy[1])
     pitch_rate = float(omega_body[1]) * np.cos(roll) - float(omega_body[2]) * np.sin(roll)
     return pitch + lead_s * pitch_rate
+
+
+def pitch_guard(predicted_pitch: float, on_deg: float, band_deg: float) -> float:
+    """The pitch guard's floor g ∈ [0, 1] of α_VA (our extension, docs/math.md): 0 while the
+    predicted pitch |θ + T_g θ̇| [rad] is below on_deg [deg], 1 from on_deg + band_deg on
+    (band_deg > 0), linear between."""
+    angle = abs(float(np.degrees(predicted_pitch)))
+    return float(np.clip((angle - on_deg) / band_deg, 0.0, 1.0))
 
 
 class TaskPriorityPlanner:
@@ -279,13 +304,17 @@ class TaskPriorityPlanner:
         w = None if weights is None else a.restrict_weights(weights)
         return a.S @ damped_pinv(a.restrict_jacobian(J), w, c.dls_epsilon, c.dls_lambda_max)
 
-    def _fuzzy_gains(self, q: np.ndarray, theta: float) -> tuple[np.ndarray, Any]:
-        """[α_JL, α_VA, β] through the first-order output filter, and the raw evaluation."""
+    def _fuzzy_gains(self, q: np.ndarray, theta: float, guard: float) -> tuple[np.ndarray, Any]:
+        """[α_JL, α_VA, β] through the first-order output filter, α_VA raised to at least the
+        pitch guard's floor ``guard`` (after the filter, which then lets it decay smoothly), and
+        the raw evaluation."""
         d = self.joint_limit_task.distances(q)
         out = self.network.evaluate(float(d[0]), float(d[1]), theta)
         raw = np.array([out.alpha_jl, out.alpha_va, out.beta], dtype=float)
         if self.config.gain_source == "fixed":
-            return self.config.fixed_gains, out
+            gains = self.config.fixed_gains.copy()
+            gains[1] = max(gains[1], guard)
+            return gains, out
         if self.config.beta_source == "rule":
             c = self.config
             raw[2] = c.beta_0 + (1.0 - c.beta_0) * max(raw[0], raw[1]) * c.c_beta
@@ -294,6 +323,7 @@ class TaskPriorityPlanner:
         else:
             T = self.config.fuzzy_filter_time_constant_s
             self._gains = self._gains + self.dt / (T + self.dt) * (raw - self._gains)
+        self._gains[1] = max(self._gains[1], guard)
         return self._gains, out
 
     def update(self, t: float, measured: UvmsState, dt: float | None = None) -> PlannerOutput:
@@ -329,7 +359,14 @@ class TaskPriorityPlanner:
         else:
             eta = np.concatenate([p, rpy_from_rotation(rotation_from_quaternion(quat))])
             omega = measured.nu[3:] if c.feedback == "measured" else self._zeta_r[3:6]
-            gains, fuzzy = self._fuzzy_gains(q, led_pitch(eta[3:], omega, c.pitch_lead_s))
+            guard = 0.0
+            if c.pitch_guard:
+                guard = pitch_guard(
+                    led_pitch(eta[3:], omega, c.pitch_guard_lead_s),
+                    c.pitch_guard_on_deg,
+                    c.pitch_guard_band_deg,
+                )
+            gains, fuzzy = self._fuzzy_gains(q, led_pitch(eta[3:], omega, c.pitch_lead_s), guard)
             alpha_jl, alpha_va, beta = gains
             weights = joint_limit_weights(
                 q, q_dot, self.description.q_min, self.description.q_max, c.jl_rate_band
@@ -360,6 +397,7 @@ class TaskPriorityPlanner:
             internals.update(
                 alpha_jl=float(alpha_jl),
                 alpha_va=float(alpha_va),
+                pitch_guard=guard,
                 beta=float(beta),
                 sigma_jl_q2=float(sigma_jl[0]),
                 sigma_jl_q3=float(sigma_jl[1]),
