@@ -16,10 +16,14 @@ lockstep plant, the replay does not wait for their answers, so a node slower tha
 control rate drops states (its keep-last queue overflows) and answers fewer stamps. Volatile
 readers that join late miss what was sent before: ``--wait S`` waits (up to S seconds of wall
 time) until every replayed topic and /clock has a matched subscriber before the first message.
-The first and the last /clock tick are then held until the readers acknowledged them (at most
-ACK_TIMEOUT_S): the first shows that the readers' end is up too (DDS matches the two ends
-separately; the other topics of a reader process are discovered along with its /clock), the last
-gives the tail time to go out before the process ends.
+The first /clock tick is then held until the readers acknowledged it (at most ACK_TIMEOUT_S): it
+shows that the readers' end is up too (DDS matches the two ends separately; the other topics of a
+reader process are discovered along with its /clock). At the end the replay waits until the
+readers acknowledged everything on every topic (at most TAIL_TIMEOUT_S): a reader that lost
+datagrams of a burst (a full UDP receive buffer of a busy process: 109 of 201 odometry messages
+were seen dropped so) gets them again from the reliable writer only when a heartbeat asks it
+what it lacks, which Fast DDS sends every few seconds; a replay that ended on the last /clock
+tick's acknowledgement took those messages with it.
 
 Progress (simulated time, done %) goes to stderr about once per second of wall time, and a last
 line with the counts. SIGINT and SIGTERM stop the replay between two messages: exit 0, no
@@ -53,7 +57,10 @@ NODE_NAME: Final = "uvms_replay"
 PROGRESS_PERIOD_S: Final = 1.0
 """Wall time [s] between two progress lines."""
 ACK_TIMEOUT_S: Final = 2.0
-"""How long [s] the first and the last /clock tick wait for the readers' acknowledgement."""
+"""How long [s] the first /clock tick waits for the readers' acknowledgement."""
+TAIL_TIMEOUT_S: Final = 10.0
+"""How long [s] the end of the replay waits, at most, for the readers' acknowledgement of
+everything published (a lost message is sent again after the writer's next heartbeat)."""
 _POLL_S: Final = 0.05  # longest sleep between two checks for a shutdown (SIGINT, SIGTERM)
 _NS: Final = 1_000_000_000
 
@@ -216,7 +223,7 @@ class BagPlayer(Node):
                 self._clock_pub.publish(clock_msg(nanoseconds_to_stamp(stamp_ns)))
                 self.ticks += 1
                 if self.ticks == 1:
-                    _wait_for_acks(self._clock_pub)
+                    _wait_for_acks(self._clock_pub, ACK_TIMEOUT_S)
             self._topic_pubs[name].publish(data)
             self.published[name] += 1
             now = time.monotonic()
@@ -228,19 +235,21 @@ class BagPlayer(Node):
                     file=self._stream,
                     flush=True,
                 )
-        _wait_for_acks(self._clock_pub)
+        deadline = time.monotonic() + TAIL_TIMEOUT_S
+        for pub in (self._clock_pub, *self._topic_pubs.values()):
+            _wait_for_acks(pub, max(0.0, deadline - time.monotonic()))
         return True
 
 
-def _wait_for_acks(pub: Any) -> None:
-    """Wait (ACK_TIMEOUT_S at most) until the matched readers acknowledged what ``pub`` sent.
+def _wait_for_acks(pub: Any, timeout_s: float) -> None:
+    """Wait (``timeout_s`` [s] at most) until the matched readers acknowledged what ``pub`` sent.
 
     Without a matched reader there is nothing to wait for (and the wait would last the timeout).
-    Used on /clock only: with its keep-last 1 every message asks for an acknowledgement at once
-    (Fast DDS), where a deeper queue would wait for the periodic heartbeat, seconds.
+    /clock, keep-last 1, asks for an acknowledgement with every message (Fast DDS); a deeper
+    queue is acknowledged after the writer's periodic heartbeat (measured: 1.5 s).
     """
     if pub.get_subscription_count() > 0:
-        pub.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
+        pub.wait_for_all_acked(Duration(nanoseconds=round(timeout_s * 1e9)))
 
 
 def replay(

@@ -127,13 +127,6 @@ def stop(process: subprocess.Popen[str]) -> None:
 
 
 @pytest.mark.graph
-@pytest.mark.xfail(
-    strict=False,
-    reason="order-dependent, under investigation: passes alone (12 of 12 replay tests) and after "
-    "most modules, but after a test of the same session that copies the short-run bag with "
-    "rosbags' Writer (test_offline's copy_bag), the in-process listener hears nothing while the "
-    "replay subprocess publishes everything with its subscribers matched and exits 0",
-)
 def test_replay_publishes_the_recorded_state_with_clock_at_the_recorded_stamps(
     bag: Path, domain: int, tmp_path: Path
 ) -> None:
