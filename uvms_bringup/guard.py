@@ -8,7 +8,10 @@ its arguments), two things tie the process to the runner whose pid is in UVMS_PA
   runner dies, SIGKILL included;
 * a parent watch, a daemon thread that sends the same signal when ``os.getppid()`` is no longer
   the runner (a runner that died before the prctl, a system without it), and ends the process
-  EXIT_GRACE_S later if it is still there.
+  EXIT_GRACE_S later if it is still there, with a line on stderr (the node's log) saying so.
+
+The guard also enables faulthandler, so that a node ended by a fault (SIGSEGV, SIGABRT, ...)
+leaves its Python stacks in its log: no node ends without its log telling why.
 
 The death signal is UVMS_DEATH_SIGNAL (a name, default SIGTERM): SIGTERM lets a node stop as it
 does when asked (the recorder closes its bag); the runner gives SIGKILL to a node it may hold
@@ -19,6 +22,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import faulthandler
 import os
 import runpy
 import signal
@@ -41,15 +45,22 @@ def die_with_parent(parent: int, signum: int = signal.SIGTERM) -> None:
         with contextlib.suppress(OSError, AttributeError):
             ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signum), 0, 0, 0)
     threading.Thread(
-        target=_watch, args=(parent, signum), name="uvms-parent-watch", daemon=True
+        target=_watch, args=(parent, signal.Signals(signum)), name="uvms-parent-watch", daemon=True
     ).start()
 
 
-def _watch(parent: int, signum: int) -> None:
+def _watch(parent: int, signum: signal.Signals) -> None:
     while os.getppid() == parent:
         time.sleep(WATCH_PERIOD_S)
     os.kill(os.getpid(), signum)
     time.sleep(EXIT_GRACE_S)
+    with contextlib.suppress(OSError, ValueError):
+        print(
+            f"uvms guard: still running {EXIT_GRACE_S:g} s after {signum.name} (the runner "
+            f"{parent} is gone): ended with exit code {EXIT_ORPHANED}",
+            file=sys.stderr,
+            flush=True,
+        )
     os._exit(EXIT_ORPHANED)
 
 
@@ -57,6 +68,7 @@ def main() -> None:
     if len(sys.argv) < 2:
         sys.exit("usage: python -m uvms_bringup.guard <module> [arguments...]")
     module, arguments = sys.argv[1], sys.argv[2:]
+    faulthandler.enable()  # a fault's Python stacks go to stderr, the node's log
     parent = int(os.environ.get(PARENT_ENV, os.getppid()))
     die_with_parent(parent, signal.Signals[os.environ.get(SIGNAL_ENV, "SIGTERM")])
     sys.argv = [module, *arguments]

@@ -36,9 +36,14 @@ are closed and flushed to the file every ``chunk_interval_s`` of wall time or ``
 data, so a killed recorder loses at most its last chunk (the file then lacks its summary and
 metadata.yaml: uvms_analysis.salvage.recover_bag rebuilds them from the complete chunks).
 
-SIGINT, SIGTERM and SIGHUP stop the recording: the recorder keeps taking messages until none has
-arrived for a short quiet period (the queues drain), closes the bag and exits 0. A bag that cannot
-be written (a full disk) stops the recorder with one line and exit 1, the file left as it is.
+Every signal that would end the process and that it can catch (STOP_SIGNALS: SIGINT, SIGTERM,
+SIGHUP, SIGQUIT, SIGUSR1, ...) stops the recording: the recorder logs which one, keeps taking
+messages until none has arrived for a short quiet period (the queues drain), closes the bag and
+exits 0. Not caught: SIGKILL and SIGSTOP (they cannot be), the signals of a fault in the process
+(SIGSEGV, SIGBUS, SIGILL, SIGFPE, SIGABRT, SIGSYS, SIGTRAP: its state cannot be trusted to write
+on), and SIGPIPE and SIGXFSZ, which Python ignores (a write fails with an error instead). A bag
+that cannot be written (a full disk) stops the recorder with one line and exit 1, the file left
+as it is.
 The node reports on /diagnostics (about 1 Hz, and at once when a topic gets its first message or
 its matched publishers change): messages so far and, per topic, the publishers it is matched with
 (``matched <topic>``) and the messages received, repeats included (``received <topic>``); a
@@ -97,8 +102,16 @@ MATCH_CHECK_S: Final = 0.05
 # a deep queue, so that a recorder falling behind for a moment (the graph does not wait for it)
 # loses nothing; /clock's contract depth of 1 would drop every message not taken at once.
 RECORD_DEPTH: Final = 1000
-# Signals that stop the recording, the bag closed: Ctrl-C, kill, a closed terminal.
-STOP_SIGNALS: Final = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+# Signals that stop the recording, the bag closed (Ctrl-C, kill, a closed terminal, and every
+# other one whose default action would end the recorder without metadata.yaml), where they exist.
+STOP_SIGNALS: Final = tuple(
+    getattr(signal, name)
+    for name in (
+        "SIGINT", "SIGTERM", "SIGHUP", "SIGQUIT", "SIGUSR1", "SIGUSR2", "SIGALRM", "SIGVTALRM",
+        "SIGPROF", "SIGXCPU", "SIGPWR", "SIGSTKFLT", "SIGIO",
+    )
+    if hasattr(signal, name)
+)  # fmt: skip
 
 _SOURCE_ROOT: Final = Path(__file__).resolve().parent.parent
 _NANOSECONDS_PER_SECOND: Final = 1_000_000_000
@@ -698,7 +711,7 @@ def _steady_clock() -> Any:
 
 
 def main(args: list[str] | None = None) -> None:
-    """Run the recorder until SIGINT, SIGTERM or SIGHUP, then close the bag and exit 0.
+    """Run the recorder until a signal of STOP_SIGNALS, then close the bag and exit 0.
 
     Exit 1 on an error, with one line on stderr: a bad parameter, or a bag that cannot be written
     (a full disk: the file is left as it is, its complete chunks readable with
@@ -709,8 +722,14 @@ def main(args: list[str] | None = None) -> None:
 
     refuse_security_request(NODE_NAME)  # not available: one line, exit 2
     stop = threading.Event()
+    stopped_by: list[str] = []  # the signals received, by name
+
+    def on_stop_signal(signum: int, _frame: object) -> None:
+        stopped_by.append(signal.Signals(signum).name)
+        stop.set()
+
     for signum in STOP_SIGNALS:
-        signal.signal(signum, lambda *_: stop.set())
+        signal.signal(signum, on_stop_signal)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node: RecorderNode | None = None
     code = 0
@@ -724,6 +743,9 @@ def main(args: list[str] | None = None) -> None:
             node.drain()  # the rest of a step's burst, without an executor wait for each
         # Drain: take what is still queued until the topics fall quiet.
         stopped = time.monotonic()
+        node.get_logger().info(
+            f"stopping on {stopped_by[0]}: closing the bag once the queues drain"
+        )
         while time.monotonic() - stopped < DRAIN_MAX_S:
             executor.spin_once(timeout_sec=0.05)
             node.drain()

@@ -18,6 +18,7 @@ import contextlib
 import fcntl
 import os
 import signal
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -225,10 +226,20 @@ def test_a_runner_killed_by_sigkill_leaves_no_node_and_its_domain_leased_until_t
 
         graph_tools.wait_for(settled, 60, "the nodes to end and the domain to be free")
     assert held_while_alive[0], "the nodes were gone before the first look: nothing was shown"
-    # The recorder got SIGTERM from its guard and closes the bag; about one run in four (seen
-    # twice, cause not found) it was ended before metadata.yaml was written: then the bag must
-    # still be readable, rebuilt from its complete chunks, as a killed recorder's is.
-    with readable_bag(run_dir / "bag") as (path, _), Reader(path) as reader:
+    # The recorder gets SIGTERM from its guard (two or three: the parent watch's and the death
+    # signal, probably once per dying runner thread that the kernel hands it to) and closes the
+    # bag, 0.5 to 0.9 s after the first, in each of 34 runs under load. Seen twice in an earlier
+    # session (cause not found): a bag without metadata.yaml. The bag must then still be
+    # readable, rebuilt from its complete chunks as a killed recorder's is, and the recorder's
+    # log (which now says when the guard ended it, or shows the stacks of a fault) is shown as a
+    # warning.
+    bag = run_dir / "bag"
+    if not (bag / "metadata.yaml").is_file():
+        log = (run_dir / "logs" / "recorder.log").read_text(errors="replace")
+        warnings.warn(
+            f"the recorder left {bag} without metadata.yaml; its log:\n{log}", stacklevel=1
+        )
+    with readable_bag(bag) as (path, _), Reader(path) as reader:
         assert reader.message_count > 0
 
 

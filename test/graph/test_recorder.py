@@ -132,7 +132,10 @@ def finish(recorder: subprocess.Popen[str], signum: int) -> tuple[int, str]:
 
 
 @pytest.mark.parametrize(
-    "signum", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP], ids=["SIGINT", "SIGTERM", "SIGHUP"]
+    "signum",
+    # Ctrl-C, kill, a closed terminal, and two of the other signals that would end the process
+    [signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT, signal.SIGUSR1],
+    ids=lambda signum: signal.Signals(signum).name,
 )
 def test_a_signal_closes_the_bag_with_every_message_and_the_run_metadata(
     tmp_path, domain, publishers, graph_tools, signum
@@ -156,6 +159,7 @@ def test_a_signal_closes_the_bag_with_every_message_and_the_run_metadata(
         code, output = finish(recorder, signum)
     assert code == 0, output
     assert "Traceback" not in output
+    assert f"stopping on {signal.Signals(signum).name}" in output
 
     with Reader(bag) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
