@@ -20,10 +20,10 @@ The first /clock tick is then held until the readers acknowledged it (at most AC
 shows that the readers' end is up too (DDS matches the two ends separately; the other topics of a
 reader process are discovered along with its /clock). At the end the replay waits until the
 readers acknowledged everything on every topic (at most TAIL_TIMEOUT_S): a reader that lost
-datagrams of a burst (a full UDP receive buffer of a busy process: 109 of 201 odometry messages
-were seen dropped so) gets them again from the reliable writer only when a heartbeat asks it
-what it lacks, which Fast DDS sends every few seconds; a replay that ended on the last /clock
-tick's acknowledgement took those messages with it.
+datagrams of a burst (the full UDP receive buffer of a busy process: 4 to 109 datagrams of a 2 s
+bag's 603 messages at rate 5, on a test's listener) gets them again from the reliable writer only
+once a heartbeat asks it what it lacks, which Fast DDS sends every few seconds; a replay that
+ended on the last /clock tick's acknowledgement took them with it (115 of 201 odometry heard).
 
 Progress (simulated time, done %) goes to stderr about once per second of wall time, and a last
 line with the counts. SIGINT and SIGTERM stop the replay between two messages: exit 0, no
