@@ -28,6 +28,8 @@ BENCH_DIR = Path(__file__).resolve().parent.parent / "bench"
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from uvms_bringup.realtime_limits import DEFAULT_MAX_FAILSAFE_S, DEFAULT_MIN_ANSWERED
+
     """Build the `uvms` argument parser with its four sub-commands."""
     parser = argparse.ArgumentParser(
         prog="uvms",
@@ -104,6 +106,22 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="S",
         help="wall-time limit of each run [s] (default: 120 s + 10 x the simulated time in "
         "lockstep, 1.5 x in real time)",
+    )
+    run.add_argument(
+        "--min-answered",
+        type=float,
+        default=DEFAULT_MIN_ANSWERED,
+        metavar="F",
+        help="realtime: a run fails (exit 1, one-line reason) when the controller's law answered "
+        f"less than this fraction of its control periods (default {DEFAULT_MIN_ANSWERED})",
+    )
+    run.add_argument(
+        "--max-failsafe",
+        type=float,
+        default=DEFAULT_MAX_FAILSAFE_S,
+        metavar="S",
+        help="realtime: a run fails when the plant's and the controller's failsafes were out "
+        f"longer than this in total [s] (default {DEFAULT_MAX_FAILSAFE_S})",
     )
     run.add_argument(
         "--jobs",
@@ -275,9 +293,16 @@ def run_bench(names: Sequence[str] = (), bench_dir: Path = BENCH_DIR) -> int:
 def run_graph(args: argparse.Namespace) -> int:
     """`uvms run`: the runner for one case or all four, or Monte Carlo seeds; its exit code."""
     from uvms_bringup import preflight
+    from uvms_bringup.realtime_limits import RealtimeLimits
     from uvms_bringup.runner import EXIT_INTERRUPTED, run_cases
 
     cases = [case for case in CASES if case != "all"] if args.case == "all" else [args.case]
+    try:
+        limits = RealtimeLimits(args.min_answered, args.max_failsafe)
+    except ValueError as error:
+        given = f"--min-answered {args.min_answered} --max-failsafe {args.max_failsafe}"
+        print(f"uvms run: {given}: {error}", file=sys.stderr)
+        return USAGE_EXIT_CODE
     try:
         preflight.check_numbers(args.jobs, args.timeout)
         preflight.check_output_folder(args.out)
@@ -304,6 +329,7 @@ def run_graph(args: argparse.Namespace) -> int:
                 mode=args.mode,
                 timeout_s=args.timeout,
                 jobs=args.jobs,
+                realtime_limits=limits,
             )
         return run_cases(
             args.scenario,
@@ -313,6 +339,7 @@ def run_graph(args: argparse.Namespace) -> int:
             timeout_s=args.timeout,
             jobs=args.jobs,
             composed=args.composed,
+            realtime_limits=limits,
         )
     except KeyboardInterrupt:
         print("uvms run: interrupted", file=sys.stderr)

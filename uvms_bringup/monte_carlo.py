@@ -35,6 +35,7 @@ from pathlib import Path
 from typing import IO, Any, Final
 
 from uvms_bringup.progress import PROGRESS_PERIOD_LOG_S, PROGRESS_PERIOD_TTY_S
+from uvms_bringup.realtime_limits import RealtimeLimits
 from uvms_bringup.runner import (
     EXIT_FAILED,
     EXIT_INTERRUPTED,
@@ -241,8 +242,11 @@ def run_monte_carlo(
     timeout_s: float | None = None,
     jobs: int = 1,
     stream: IO[str] = sys.stderr,
+    realtime_limits: RealtimeLimits | None = None,
 ) -> int:
-    """``uvms run --seeds N``: seeds ``seed_base .. seed_base + N - 1`` of one case; exit code."""
+    """``uvms run --seeds N``: seeds ``seed_base .. seed_base + N - 1`` of one case; exit code.
+
+    realtime_limits: what each real-time seed must meet (RunSpec.realtime_limits)."""
     if seeds < 1:
         print(f"uvms run: --seeds {seeds}: expected at least 1", file=stream)
         return EXIT_FAILED
@@ -279,6 +283,7 @@ def run_monte_carlo(
             out=seed_folder(out, s),
             mode=mode,
             timeout_s=timeout_s,
+            realtime_limits=realtime_limits or RealtimeLimits(),
         )
         for s in chosen
     }

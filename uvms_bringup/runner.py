@@ -87,6 +87,7 @@ from uvms_bringup.domains import DomainError, DomainLease, graph_environment
 from uvms_bringup.monitor import GraphMonitor, ParameterRead, nested_parameters
 from uvms_bringup.processes import MODULES, NODE_NAMES, NodeProcess, describe_exit, node_command
 from uvms_bringup.progress import Progress
+from uvms_bringup.realtime_limits import RealtimeLimits, realtime_failure, realtime_report
 from uvms_ros import diagnostics as diag
 from uvms_ros.realtime import MODES
 
@@ -134,6 +135,8 @@ class RunSpec:
     """The four nodes in one process on one executor (uvms_bringup.composed), not four."""
     extra_parameters: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     """More ``-p`` parameters by role (``{"recorder": {"receive_times": "..."}}``)."""
+    realtime_limits: RealtimeLimits = field(default_factory=RealtimeLimits)
+    """Real time: the least answered fraction and the most failsafe time of a run that passes."""
 
     @property
     def run_dir(self) -> Path:
@@ -346,7 +349,7 @@ class _Run:
                 outcome.error += " (rebuilt from the killed recorder's complete chunks)"
             return outcome
         try:
-            outcome.metrics = self._metrics(bag)
+            outcome.metrics, failure = self._metrics(bag)
         except Exception as error:  # BagError, MessageError: the bag lacks what a run needs
             outcome.error = f"{spec.case}: cannot compute the metrics from {bag}: {error}"
             return outcome
@@ -357,6 +360,8 @@ class _Run:
                 "the metrics (see uvms_analysis.run_record.read_run's 'missing')"
             )
         (spec.run_dir / "metrics.json").write_text(to_json(outcome.metrics))
+        if failure is not None:
+            outcome.error = f"{spec.case}: {failure} -> {spec.run_dir / 'metrics.json'}"
         return outcome
 
     def _sim_time(self) -> float:
@@ -505,10 +510,13 @@ class _Run:
         recover_bag(bag, custom)
         return True
 
-    def _metrics(self, bag: Path) -> dict[str, Any]:
-        from uvms_analysis.run_record import metrics_from_bag
+    def _metrics(self, bag: Path) -> tuple[dict[str, Any], str | None]:
+        """The run's metrics (in real time also ``realtime``: uvms_bringup.realtime_limits) and
+        the one-line reason a real-time run failed its limits (None: it did not)."""
+        from uvms_analysis.run_record import metrics_of_run, read_run
 
-        metrics = metrics_from_bag(bag)
+        record, extras = read_run(bag)
+        metrics = metrics_of_run(record, extras)
         metrics["case"] = self.spec.case
         metrics["scenario"] = metrics.get("scenario") or self.spec.scenario_name
         rtf = self.monitor.real_time_factor() if self.monitor is not None else None
@@ -516,7 +524,26 @@ class _Run:
         metrics["wall_time_s"] = self.spec.duration_s / rtf if rtf else None
         metrics["mode"] = self.spec.mode
         metrics["domain_id"] = self.domain_id
-        return metrics
+        failure = self._check_realtime(metrics, extras) if self.spec.mode == "realtime" else None
+        return metrics, failure
+
+    def _check_realtime(self, metrics: dict[str, Any], extras: Mapping[str, Any]) -> str | None:
+        scenario = extras["scenario"]
+        dt = scenario.control_period_s if scenario is not None else extras["dt"]
+        step = scenario.plant_step_s if scenario is not None else dt
+        report = realtime_report(extras["diagnostics"], dt, step)
+        limits = self.spec.realtime_limits
+        if report is not None:
+            metrics["realtime"] = {
+                "control_periods": report.periods,
+                "answered_periods": report.answered,
+                "answered_fraction": report.answered_fraction,
+                "plant_failsafe_s": report.plant_failsafe_s,
+                "controller_failsafe_s": report.controller_failsafe_s,
+                "min_answered": limits.min_answered,
+                "max_failsafe_s": limits.max_failsafe_s,
+            }
+        return realtime_failure(report, limits)
 
 
 def to_json(data: Any) -> str:
@@ -605,10 +632,12 @@ def run_cases(
     jobs: int = 1,
     stream: IO[str] = sys.stderr,
     composed: bool = False,
+    realtime_limits: RealtimeLimits | None = None,
 ) -> int:
     """``uvms run``: the cases one after the other (``jobs`` at a time); the exit code.
 
-    composed: each case's four nodes in one process (RunSpec.composed).
+    composed: each case's four nodes in one process (RunSpec.composed). realtime_limits: what a
+    real-time run must meet (RunSpec.realtime_limits; None: the defaults).
 
     With more than one case, ``<out>/comparison.json`` puts their metrics side by side.
     """
@@ -617,7 +646,11 @@ def run_cases(
         return EXIT_FAILED
     path, name, duration = resolved
     out = out.resolve()
-    specs = [RunSpec(path, name, duration, case, out, mode, timeout_s, composed) for case in cases]
+    limits = realtime_limits or RealtimeLimits()
+    specs = [
+        RunSpec(path, name, duration, case, out, mode, timeout_s, composed, {}, limits)
+        for case in cases
+    ]
     stop = threading.Event()
     progress = Progress(stream)
     outcomes: list[RunOutcome] = []

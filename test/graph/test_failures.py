@@ -2,7 +2,8 @@
 
 * real time, controller paused (SIGSTOP) mid-run: the plant reports STALE on /diagnostics and
   applies the failsafe (every thruster force zero) until commands come again; the run still
-  ends and its bag reads back;
+  ends and its bag reads back, and `uvms run` exits 1 with a one-line reason (the time on the
+  failsafe beyond --max-failsafe, uvms_bringup.realtime_limits);
 * lockstep, planner or recorder killed mid-run: `uvms run` exits non-zero naming the node with
   its last log lines, and the bag up to that moment reads back (a killed recorder's bag rebuilt
   from its complete chunks, with the run's metadata);
@@ -101,7 +102,11 @@ def test_a_stalled_controller_makes_the_plant_apply_the_failsafe_and_report_stal
             os.kill(controller, signal.SIGCONT)
         resumed_at = probe.sim_time
         _, stderr = run.communicate(timeout=120)
-    assert run.returncode == 0, stderr
+    assert run.returncode == 1, stderr
+    failed = [line for line in stderr.splitlines() if "FAILED" in line]
+    assert len(failed) == 1 and "real time: " in failed[0], stderr
+    assert "s on the failsafe (plant " in failed[0], failed[0]
+    assert (run_dir / "metrics.json").is_file()
 
     bag = run_dir / "bag"
     messages = read_messages(bag, ["plant/thrusters", "/diagnostics"])

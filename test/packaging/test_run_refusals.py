@@ -54,6 +54,9 @@ def scenario(folder: Path, body: str, name: str = "bad") -> Path:
         (("--timeout", "nan"), ("--timeout nan", "finite")),
         (("--timeout", "-1"), ("--timeout -1", "finite")),
         (("--timeout", "inf"), ("--timeout inf", "finite")),
+        (("--min-answered", "1.5"), ("--min-answered 1.5", "fraction in [0, 1]")),
+        (("--max-failsafe", "-1"), ("--max-failsafe -1.0", "time >= 0 s")),
+        (("--max-failsafe", "nan"), ("--max-failsafe nan", "time >= 0 s")),
     ],
 )
 def test_meaningless_numbers_are_refused(tmp_path, option, words):
