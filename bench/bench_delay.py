@@ -20,14 +20,16 @@ import argparse
 import dataclasses
 import time
 from collections import deque
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from uvms_bringup.closed_loop import CASES, build_planner
 from uvms_controller.factory import controller_from_params
 from uvms_model.dynamics import Dynamics
-from uvms_model.paths import ros_parameters
+from uvms_model.paths import overlaid_parameters, ros_parameters
 from uvms_model.prediction import (
     CommandHistory,
     StatePredictor,
@@ -46,9 +48,15 @@ NS = 1_000_000_000
 
 
 def run(
-    delay_s: float, rate_hz: float, compensate: bool, duration_s: float, actuation_s: float
+    delay_s: float,
+    rate_hz: float,
+    compensate: bool,
+    duration_s: float,
+    actuation_s: float,
+    params: Mapping[str, Any] | None = None,
 ) -> tuple[float, float]:
-    """(EE position RMS [m], max |pitch| [deg]) of one run."""
+    """(EE position RMS [m], max |pitch| [deg]) of one run; ``params``: uvms_controller's
+    parameters (default: config/params/controller.yaml)."""
     scenario = dataclasses.replace(
         load_scenario(scenario_path("paper_arc")), plant_step_s=PLANT_STEP_S
     )
@@ -56,7 +64,7 @@ def run(
     plant = PlantSimulator.from_scenario(scenario)
     planner = build_planner(scenario, case)
     controller = controller_from_params(
-        scenario, case.controller, ros_parameters("uvms_controller")
+        scenario, case.controller, params or ros_parameters("uvms_controller")
     )
     controller.reset()
     predictor = StatePredictor(Dynamics(scenario.nominal_description()), scenario.control_period_s)
@@ -111,19 +119,33 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=30.0, help="simulated seconds [s]")
     parser.add_argument("--actuation-delay", type=float, default=0.0, help="[s]")
     parser.add_argument("--figure", type=Path, help="write EE RMS and max pitch vs delay here")
+    parser.add_argument(
+        "--params",
+        type=Path,
+        help="a uvms_controller parameter file over config/params/controller.yaml, e.g. the "
+        "real-time profile config/params/vehicle/controller.yaml (its c1 gains)",
+    )
+    parser.add_argument("--rates", type=float, nargs="+", help="odometry rates [Hz] (a grid)")
+    parser.add_argument("--delays", type=float, nargs="+", help="odometry delays [ms] (a grid)")
     args = parser.parse_args()
-    grid = FULL if args.full else QUICK
+    grid = dict(FULL if args.full else QUICK)
+    if args.rates:
+        grid["rates_hz"] = tuple(args.rates)
+    if args.delays:
+        grid["delays_ms"] = tuple(args.delays)
+    params = overlaid_parameters("uvms_controller", args.params) if args.params else None
     print(
         f"delay study: proposed_c1 on paper_arc, {args.duration:.0f} s, actuation delay "
-        f"{args.actuation_delay * 1000:.0f} ms, plant step {PLANT_STEP_S * 1000:.0f} ms"
+        f"{args.actuation_delay * 1000:.0f} ms, plant step {PLANT_STEP_S * 1000:.0f} ms, "
+        f"gains {args.params or 'config/params/controller.yaml'}"
     )
     print("  odom [Hz]  delay [ms]   EE RMS off / on [mm]   max|pitch| off / on [deg]  wall [s]")
     results = {}
     for rate in grid["rates_hz"]:
         for delay in grid["delays_ms"]:
             start = time.perf_counter()
-            off = run(delay / 1000, rate, False, args.duration, args.actuation_delay)
-            on = run(delay / 1000, rate, True, args.duration, args.actuation_delay)
+            off = run(delay / 1000, rate, False, args.duration, args.actuation_delay, params)
+            on = run(delay / 1000, rate, True, args.duration, args.actuation_delay, params)
             results[rate, delay] = (off, on)
             print(
                 f"  {rate:9.0f}  {delay:10.0f}   {off[0] * 1000:8.1f} / {on[0] * 1000:<8.1f}"

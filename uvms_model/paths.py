@@ -43,6 +43,21 @@ def ros_parameters(node: str, path: Path | None = None) -> dict[str, Any]:
         raise ValueError(f"{path}: no '{node}: ros__parameters:' block") from None
 
 
+def overlaid_parameters(node: str, overlay: Path) -> dict[str, Any]:
+    """The defaults of ``node`` (:func:`ros_parameters`) with a parameter file's values over
+    them, nested blocks merged key by key: what the node gets from ``--params-file overlay``
+    (each nested key is a parameter of its own, ``c1.k_s``)."""
+    return _merged(ros_parameters(node), ros_parameters(node, overlay))
+
+
+def _merged(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for key, value in over.items():
+        nested = isinstance(value, dict) and isinstance(out.get(key), dict)
+        out[key] = _merged(out[key], value) if nested else value
+    return out
+
+
 def default_description_path() -> Path:
     """The default UVMS description: BlueROV2 Heavy + 3-joint arm (MATH.md 1.1, 2.3)."""
     return config_dir() / "description" / "bluerov2_heavy_rrr.yaml"

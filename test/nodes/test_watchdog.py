@@ -243,10 +243,24 @@ def test_the_vehicle_parameter_files_start_the_nodes_disarmed_in_enu(ros: Any, r
     values = yaml.safe_load(path.read_text())[f"uvms_{role}"]["ros__parameters"]
     # The file's SCHED_FIFO priority and CPU affinity would apply to this test's main thread.
     values.update(realtime_priority=0, cpu_affinity="all")
-    overrides = [Parameter(name, value=value) for name, value in values.items()]
+    overrides = [Parameter(name, value=value) for name, value in _flat(values).items()]
     cls = ControllerNode if role == "controller" else PlannerNode
     node = ros.add(cls(context=ros.context, parameter_overrides=overrides))
     assert node._frames.enu and node._frames.world == "odom"
     assert node.get_parameter("mode").value == "realtime"
     if role == "controller":
         assert not node._armed
+        # the delay-aware c1 gains of the file (nested keys: one parameter each)
+        assert list(node.get_parameter("c1.k_s").value) == values["c1"]["k_s"]
+        assert list(node._controller.gains.phi) == values["c1"]["phi"]
+
+
+def _flat(values: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested parameter blocks as --params-file gives them: ``{"c1": {"k_s": v}}`` -> c1.k_s."""
+    flat: dict[str, Any] = {}
+    for name, value in values.items():
+        if isinstance(value, dict):
+            flat.update(_flat(value, f"{prefix}{name}."))
+        else:
+            flat[f"{prefix}{name}"] = value
+    return flat
