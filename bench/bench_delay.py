@@ -11,7 +11,8 @@ acts on the nominal model under the commands already sent, the reference along i
 No ROS and no wall clock: the figures depend on the model only, not on the machine's load.
 
 Run: ``python bench/bench_delay.py`` (a few points), ``--full`` (delays 0-80 ms x rates 10-100 Hz,
-a few minutes) with ``--figure out/bench/delay.png``.
+a few minutes) or ``--rates ... --delays ...`` with ``--figure out/bench/delay.png``;
+``--params config/params/vehicle/controller.yaml`` for the real-time profile's c1 gains.
 """
 
 from __future__ import annotations
