@@ -12,6 +12,10 @@ nodes' last reports on /diagnostics as the bag holds them (uvms_ros.diagnostics)
   ``command_timeout_s``) x the plant step, plus the controller's failsafe periods (an input
   stale: zero wrench, joints held) x the control period.
 
+The start-up counts in both (the vehicle is uncontrolled then; seen: 2.6 s at load 6 on 2 cores,
+the plant's clock running before the controller heard it), so the line names when the
+controller first answered, which tells a slow start from a loss of control mid-run.
+
 No ROS node here: :func:`realtime_report` reads the statuses, :func:`realtime_failure` decides.
 """
 
@@ -47,12 +51,16 @@ class RealtimeLimits:
 @dataclass(frozen=True)
 class RealtimeReport:
     """periods: control periods of the run up to the controller's last report; answered: those
-    its law answered; plant_failsafe_s, controller_failsafe_s: time on each failsafe [s]."""
+    its law answered; plant_failsafe_s, controller_failsafe_s: time on each failsafe [s];
+    first_answer_s: from the controller's first report with steps, its t − (steps − 1) dt (exact
+    unless a failsafe spell came before that report)."""
 
     periods: int
     answered: int
     plant_failsafe_s: float
     controller_failsafe_s: float
+    first_answer_s: float | None = None
+    """When the controller's law first answered (the end of the start-up) [s], None: never."""
 
     @property
     def answered_fraction(self) -> float:
@@ -78,11 +86,20 @@ def realtime_report(
     answered = int(_number(controller, diag.STEPS))
     failsafe = _number(controller, diag.FAILSAFE_COUNT)
     periods = max(round(t / control_period_s) + 1, answered + int(failsafe))
+    first = next(
+        (
+            _number(v, diag.SIM_TIME) - (_number(v, diag.STEPS) - 1) * control_period_s
+            for v in (s["values"] for s in statuses if s["name"] == NODE_NAMES["controller"])
+            if _number(v, diag.STEPS) >= 1
+        ),
+        None,
+    )
     return RealtimeReport(
         periods=periods,
         answered=answered,
         plant_failsafe_s=_number(plant, diag.FAILSAFE_COUNT) * plant_step_s,
         controller_failsafe_s=failsafe * control_period_s,
+        first_answer_s=first,
     )
 
 
@@ -101,7 +118,10 @@ def realtime_failure(report: RealtimeReport | None, limits: RealtimeLimits) -> s
             f"{report.failsafe_s:.2f} s on the failsafe (plant {report.plant_failsafe_s:.2f} s, "
             f"controller {report.controller_failsafe_s:.2f} s; limit {limits.max_failsafe_s:g} s)"
         )
-    return "real time: " + "; ".join(problems) if problems else None
+    if not problems:
+        return None
+    start = "never" if report.first_answer_s is None else f"at t = {report.first_answer_s:.2f} s"
+    return f"real time: {'; '.join(problems)}; the controller's first answer {start}"
 
 
 def _last_values(statuses: Sequence[Mapping[str, Any]], name: str) -> Mapping[str, str] | None:

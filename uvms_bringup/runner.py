@@ -540,6 +540,7 @@ class _Run:
                 "answered_fraction": report.answered_fraction,
                 "plant_failsafe_s": report.plant_failsafe_s,
                 "controller_failsafe_s": report.controller_failsafe_s,
+                "first_answer_s": report.first_answer_s,
                 "min_answered": limits.min_answered,
                 "max_failsafe_s": limits.max_failsafe_s,
             }

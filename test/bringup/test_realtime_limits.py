@@ -14,7 +14,8 @@ def _status(name: str, **values: object) -> dict:
 
 def _statuses(answered: int, t: float, controller_failsafe: int, plant_failsafe: int) -> list:
     return [
-        _status("uvms_controller", t=0.5, steps=1, failsafe_periods=0),  # an early report
+        _status("uvms_controller", t=0.0, steps=0, failsafe_periods=0),  # waiting for inputs
+        _status("uvms_controller", t=0.5, steps=11, failsafe_periods=0),  # first answer at 0.4 s
         _status("uvms_plant", t=t, steps=round(t / DT), failsafe_periods=plant_failsafe),
         _status("uvms_controller", t=t, steps=answered, failsafe_periods=controller_failsafe),
     ]
@@ -29,6 +30,7 @@ def test_the_last_reports_make_the_figures():
     assert report.plant_failsafe_s == pytest.approx(0.6)
     assert report.controller_failsafe_s == pytest.approx(0.4)
     assert report.failsafe_s == pytest.approx(1.0)
+    assert report.first_answer_s == pytest.approx(0.4)
 
 
 def test_a_run_within_the_limits_passes():
@@ -41,6 +43,7 @@ def test_too_few_answered_periods_fail_with_one_line():
     reason = realtime_failure(report, RealtimeLimits(min_answered=0.95, max_failsafe_s=100.0))
     assert reason is not None and "\n" not in reason
     assert "2000 of 3000 control periods answered" in reason
+    assert reason.endswith("the controller's first answer at t = 0.40 s")
     assert "on the failsafe" not in reason
 
 
@@ -74,7 +77,8 @@ def test_unreadable_values_count_as_nothing():
     ]
     report = realtime_report(statuses, DT, STEP)
     assert report is not None and report.answered == 0 and report.plant_failsafe_s == 0.0
-    assert realtime_failure(report, RealtimeLimits()) is not None
+    assert report.first_answer_s is None
+    assert realtime_failure(report, RealtimeLimits()).endswith("first answer never")
 
 
 @pytest.mark.parametrize(
