@@ -97,6 +97,7 @@ from uvms_bringup.domains import DomainError, DomainLease, graph_environment
 from uvms_bringup.monitor import GraphMonitor, ParameterRead, nested_parameters
 from uvms_bringup.processes import MODULES, NODE_NAMES, NodeProcess, describe_exit, node_command
 from uvms_bringup.progress import Progress
+from uvms_bringup.realtime_limits import RealtimeLimits, realtime_failure, realtime_report
 from uvms_ros import diagnostics as diag
 from uvms_ros.realtime import MODES
 
@@ -144,6 +145,8 @@ class RunSpec:
     """The four nodes in one process on one executor (uvms_bringup.composed), not four."""
     extra_parameters: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     """More ``-p`` parameters by role (``{"recorder": {"receive_times": "..."}}``)."""
+    realtime_limits: RealtimeLimits = field(default_factory=RealtimeLimits)
+    """Real time: the least answered fraction and the most failsafe time of a run that passes."""
 
     @property
     def run_dir(self) -> Path:
@@ -376,7 +379,7 @@ class _Run:
                 outcome.error += " (rebuilt from the killed recorder's complete chunks)"
             return outcome
         try:
-            outcome.metrics, analysis_warnings = self._metrics(bag)
+            outcome.metrics, analysis_warnings, failure = self._metrics(bag)
         except Exception as error:  # BagError, MessageError: the bag lacks what a run needs
             outcome.error = f"{spec.case}: cannot compute the metrics from {bag}: {error}"
             return outcome
@@ -394,6 +397,8 @@ class _Run:
                 f"{spec.case}: {_os_problem(error)}; the run "
                 f"is complete in its bag {bag} (`uvms analyse {bag}` writes the metrics)"
             )
+        if failure is not None and outcome.error is None:
+            outcome.error = f"{spec.case}: {failure} -> {spec.run_dir / 'metrics.json'}"
         return outcome
 
     def _sim_time(self) -> float:
@@ -542,12 +547,15 @@ class _Run:
         recover_bag(bag, custom)
         return True
 
-    def _metrics(self, bag: Path) -> tuple[dict[str, Any], list[str]]:
+    def _metrics(self, bag: Path) -> tuple[dict[str, Any], list[str], str | None]:
         """The metrics of the bag as `uvms analyse` gives them (``contract`` included) plus the
-        runner's own, and the analysis' warnings."""
+        runner's own (in real time also ``realtime``: uvms_bringup.realtime_limits), the
+        analysis' warnings, and the one-line reason a real-time run failed its limits (None:
+        it did not)."""
         from uvms_analysis.run_record import read_run, report_of_run
 
-        metrics, warnings = report_of_run(*read_run(bag))
+        record, extras = read_run(bag)
+        metrics, warnings = report_of_run(record, extras)
         metrics["case"] = self.spec.case
         metrics["scenario"] = metrics.get("scenario") or self.spec.scenario_name
         rtf = self.monitor.real_time_factor() if self.monitor is not None else None
@@ -555,7 +563,27 @@ class _Run:
         metrics["wall_time_s"] = self.spec.duration_s / rtf if rtf else None
         metrics["mode"] = self.spec.mode
         metrics["domain_id"] = self.domain_id
-        return metrics, warnings
+        failure = self._check_realtime(metrics, extras) if self.spec.mode == "realtime" else None
+        return metrics, warnings, failure
+
+    def _check_realtime(self, metrics: dict[str, Any], extras: Mapping[str, Any]) -> str | None:
+        scenario = extras["scenario"]
+        dt = scenario.control_period_s if scenario is not None else extras["dt"]
+        step = scenario.plant_step_s if scenario is not None else dt
+        report = realtime_report(extras["diagnostics"], dt, step)
+        limits = self.spec.realtime_limits
+        if report is not None:
+            metrics["realtime"] = {
+                "control_periods": report.periods,
+                "answered_periods": report.answered,
+                "answered_fraction": report.answered_fraction,
+                "plant_failsafe_s": report.plant_failsafe_s,
+                "controller_failsafe_s": report.controller_failsafe_s,
+                "first_answer_s": report.first_answer_s,
+                "min_answered": limits.min_answered,
+                "max_failsafe_s": limits.max_failsafe_s,
+            }
+        return realtime_failure(report, limits)
 
 
 def write_file(path: Path, text: str) -> None:
@@ -664,10 +692,12 @@ def run_cases(
     jobs: int = 1,
     stream: IO[str] = sys.stderr,
     composed: bool = False,
+    realtime_limits: RealtimeLimits | None = None,
 ) -> int:
     """``uvms run``: the cases one after the other (``jobs`` at a time); the exit code.
 
-    composed: each case's four nodes in one process (RunSpec.composed).
+    composed: each case's four nodes in one process (RunSpec.composed). realtime_limits: what a
+    real-time run must meet (RunSpec.realtime_limits; None: the defaults).
 
     With more than one case, ``<out>/comparison.json`` puts their metrics side by side.
     """
@@ -676,7 +706,11 @@ def run_cases(
         return EXIT_FAILED
     path, name, duration = resolved
     out = out.resolve()
-    specs = [RunSpec(path, name, duration, case, out, mode, timeout_s, composed) for case in cases]
+    limits = realtime_limits or RealtimeLimits()
+    specs = [
+        RunSpec(path, name, duration, case, out, mode, timeout_s, composed, {}, limits)
+        for case in cases
+    ]
     stop = threading.Event()
     progress = Progress(stream)
     outcomes: list[RunOutcome] = []
