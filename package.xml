@@ -30,6 +30,8 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>pinocchio</exec_depend>
+  <!-- Monte Carlo seeds on a Dask cluster (uvms_bringup.cluster). -->
+  <exec_depend>python3-distributed</exec_depend>
 
   <!-- pip-only: rosbags (MCAP rosbag2 writer/reader) and mcap have no rosdep key in rosdistro.
        The keys below follow the "-pip" convention; until they exist upstream, install them with

@@ -11,13 +11,14 @@ Prints figures, asserts nothing.
 from __future__ import annotations
 
 import argparse
-import shutil
 import tempfile
 import time
 from pathlib import Path
 
+from timing import bench_arc
+
 from uvms_bringup.closed_loop import run_case
-from uvms_bringup.runner import RunSpec, resolve_scenario, run_one
+from uvms_bringup.runner import RunSpec, run_one
 from uvms_model.scenario import load_scenario
 
 CASE = "proposed_c1"
@@ -27,13 +28,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
     args = parser.parse_args()
-    path, name, _ = resolve_scenario("paper_arc")
     with tempfile.TemporaryDirectory() as tmp:
-        shutil.copy(path, Path(tmp) / path.name)  # `extends` resolves in the file's folder
-        scenario_file = Path(tmp) / "bench_arc.yaml"
-        scenario_file.write_text(
-            f"extends: {path.stem}\nname: bench_arc\nduration_s: {args.duration}\n"
-        )
+        scenario_file, name = bench_arc(Path(tmp), args.duration)
         t0 = time.perf_counter()
         run_case(load_scenario(scenario_file), CASE)
         library = time.perf_counter() - t0

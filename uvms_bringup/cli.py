@@ -40,6 +40,8 @@ def build_parser() -> argparse.ArgumentParser:
             "examples:\n"
             "  uvms run --scenario paper_arc --case all --out out/arc\n"
             "  uvms run --scenario paper_arc --case proposed_c1 --seeds 20 --jobs 2 --out out/mc\n"
+            "  uvms run --scenario paper_arc --case proposed_c1 --seeds 200 --via library "
+            "--cluster local --jobs 2 --out out/mc200\n"
             "  uvms analyse out/arc/proposed_c1/bag --out out/arc/proposed_c1\n"
             "  uvms bench"
         ),
@@ -57,8 +59,9 @@ def build_parser() -> argparse.ArgumentParser:
             "nodes' logs and parameters.yaml. --case all runs the article's four cases and "
             "writes <out>/comparison.json. --seeds N runs one case over N seeded variations "
             "of the scenario (current, payload, the controller's model +-10 %), --jobs at a "
-            "time: <out>/variations/ holds their scenario files, <out>/seed_<s>/ each run, "
-            "<out>/summary.json and summary.md the mean, std, worst, best and percentiles of "
+            "time (or on a Dask cluster, --cluster), each through the graph or the library "
+            "loop (--via): <out>/variations/ holds their scenario files, <out>/seed_<s>/ each "
+            "run, <out>/summary.json and summary.md the mean, std, worst, best and percentiles of "
             "each metric, <out>/histograms.png their histograms. Exit code 0 on success, 1 "
             "when a run failed (a node died, a timeout, an unreadable bag), 130 after Ctrl-C."
         ),
@@ -125,6 +128,22 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         metavar="S",
         help="with --seeds: the first seed (default 0): seeds S .. S+N-1",
+    )
+    run.add_argument(
+        "--via",
+        choices=("graph", "library"),
+        help="with --seeds: run each seed through the node graph (default; bag, logs, "
+        "metrics.json) or through the one-process library loop (no ROS; metrics.json only; "
+        "lockstep)",
+    )
+    run.add_argument(
+        "--cluster",
+        metavar="ADDRESS",
+        help="with --seeds: run the seeds on Dask distributed: 'local' starts an embedded "
+        "LocalCluster of --jobs worker processes on 127.0.0.1; tcp://HOST:PORT uses the "
+        "scheduler there and its workers (`dask scheduler`, `dask worker tcp://HOST:PORT`; "
+        "--out must be a folder every worker reaches at the same path). Default: --jobs "
+        "threads of this process",
     )
 
     analyse = commands.add_parser(
@@ -284,9 +303,26 @@ def run_graph(args: argparse.Namespace) -> int:
     except preflight.PreflightError as error:
         print(f"uvms run: {error}", file=sys.stderr)
         return USAGE_EXIT_CODE
-    if args.seeds is None and args.seed_base is not None:
-        print("uvms run: --seed-base needs --seeds", file=sys.stderr)
+    given = [
+        f"--{name.replace('_', '-')}"
+        for name in ("seed_base", "via", "cluster")
+        if getattr(args, name) is not None
+    ]
+    if args.seeds is None and given:
+        print(f"uvms run: {', '.join(given)} needs --seeds", file=sys.stderr)
         return USAGE_EXIT_CODE
+    if args.via == "library" and args.mode != "lockstep":
+        print("uvms run: --via library runs in lockstep only, not in realtime", file=sys.stderr)
+        return USAGE_EXIT_CODE
+    if args.cluster is not None:
+        from uvms_bringup.cluster import ClusterError, check_address, check_network
+
+        try:
+            check_address(args.cluster)
+            check_network(args.via or "graph", args.network)
+        except ClusterError as error:
+            print(f"uvms run: --cluster {args.cluster}: {error}", file=sys.stderr)
+            return USAGE_EXIT_CODE
     if args.seeds is not None and (args.seeds < 1 or args.case == "all"):
         problem = "at least 1" if args.seeds < 1 else "a single --case, not all"
         print(f"uvms run: --seeds {args.seeds}: expected {problem}", file=sys.stderr)
@@ -304,6 +340,8 @@ def run_graph(args: argparse.Namespace) -> int:
                 mode=args.mode,
                 timeout_s=args.timeout,
                 jobs=args.jobs,
+                via=args.via or "graph",
+                cluster=args.cluster,
             )
         return run_cases(
             args.scenario,

@@ -4,22 +4,28 @@
 :func:`run_monte_carlo`. Seed s (s = S .. S + N - 1, S = ``--seed-base``, default 0) is the
 variation s of uvms_model.variations (ocean current speed and direction, payload mass, the
 controller's model error x (1 ± 0.1)); every seed runs through the graph runner
-(uvms_bringup.runner.run_one: its own private ROS domain, its own processes), ``jobs`` at a time.
-The outputs, in ``<out>/``:
+(``via="graph"``, the default: uvms_bringup.runner.run_one, its own private ROS domain, its own
+processes) or through the one-process library loop (``via="library"``:
+uvms_bringup.closed_loop.run_case, :func:`run_library`, no ROS, no bag), ``jobs`` at a time in
+threads of this process, or on a Dask cluster (``cluster``: uvms_bringup.cluster). The outputs, in
+``<out>/``:
 
 * ``variations/<scenario>_mc<s>.yaml``: the scenario of seed s (``extends`` a copy of the base
   scenario beside it), so ``uvms run --scenario <that file> --case <case>`` repeats one seed;
 * ``seed_<s>/``: the run of seed s as ``uvms run`` leaves it: ``bag/``, ``logs/``,
-  ``parameters.yaml``, ``metrics.json``;
+  ``parameters.yaml``, ``metrics.json`` (the library loop: ``metrics.json`` only);
 * ``summary.json``: per metric the statistics of uvms_analysis.summary.summarize (n, mean, std,
   worst, best, p50, p90, p95) over the seeds that succeeded, plus ``worst_seed``; every seed
   with its variation (current, payload, model error), its metrics or its error; the seeds that
   failed, were interrupted or did not run;
 * ``summary.md``: the same as tables; ``histograms.png``: uvms_analysis.summary.plot_histograms.
 
-A failed seed does not stop the others: it is reported (seed and error) and counted in the
-summary, and the exit code is 1. Ctrl-C stops the running seeds' nodes in order (as ``uvms run``
-does), starts no more seeds, writes the summary of the finished ones and exits with 130.
+A seed's metrics do not depend on where it ran: the library loop gives the same numbers in a
+thread, a process or on another machine with the same packages, except the wall-clock ones
+(WALL_CLOCK_METRICS). A failed seed does not stop the others: it is reported (seed and error)
+and counted in the summary, and the exit code is 1. Ctrl-C stops the running seeds' nodes in
+order (as ``uvms run`` does), starts no more seeds, writes the summary of the finished ones and
+exits with 130.
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ import math
 import sys
 import threading
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,6 +54,10 @@ from uvms_bringup.runner import (
 
 VARIATIONS_DIR: Final = "variations"
 NOT_SUMMARIZED: Final = ("domain_id",)  # numbers in metrics.json that are not a result
+# Numbers in metrics.json that the wall clock (or the lease) sets, not the seed: they differ
+# between two runs of the same seed.
+WALL_CLOCK_METRICS: Final = ("wall_time_s", "real_time_factor", *NOT_SUMMARIZED)
+VIAS: Final = ("graph", "library")  # how a seed runs: the node graph, or the library loop
 TABLE_METRICS: Final = (
     "ee_position_error_rms_m",
     "ee_position_error_final_m",
@@ -110,8 +120,7 @@ class SeedResult:
 
     @property
     def failed(self) -> bool:
-        outcome = self.outcome
-        return outcome is not None and outcome.error is not None and not outcome.interrupted
+        return self.outcome is not None and seed_failed(self.outcome)
 
     @property
     def interrupted(self) -> bool:
@@ -136,6 +145,56 @@ class SeedResult:
             "metrics": outcome.metrics if outcome else None,
             "error": outcome.error if outcome else None,
         }
+
+
+# --- one seed ----------------------------------------------------------------------------------
+
+SeedProgress = Callable[[str, float, float, float | None], None]  # (case, t, duration, rtf)
+
+
+class _Stopped(Exception):
+    """Raised from the library loop's progress callback once the campaign is stopped."""
+
+
+def run_library(
+    spec: RunSpec, stop: threading.Event, progress: SeedProgress | None = None
+) -> RunOutcome:
+    """One seed in the library loop (uvms_bringup.closed_loop.run_case): ``metrics.json`` only.
+
+    The same signature and outcome as runner.run_one; ``stop`` is looked at once per simulated
+    second (an interrupted seed leaves no metrics).
+    """
+    from uvms_bringup.closed_loop import run_case
+    from uvms_model.scenario import load_scenario
+
+    scenario = load_scenario(spec.scenario_path)
+
+    def step(t: float, duration: float) -> None:
+        if stop.is_set():
+            raise _Stopped(f"interrupted at t = {t:.2f} s")
+        if progress is not None:
+            progress(spec.case, t, duration, None)
+
+    try:
+        result = run_case(scenario, spec.case, progress=step)
+    except _Stopped as stopped:
+        return RunOutcome(spec.case, spec.run_dir, error=str(stopped), interrupted=True)
+    metrics = {k: v for k, v in result.metrics.items() if k != "internals_names"}
+    metrics["mode"] = "library"
+    spec.run_dir.mkdir(parents=True, exist_ok=True)
+    (spec.run_dir / "metrics.json").write_text(to_json(metrics))
+    return RunOutcome(spec.case, spec.run_dir, metrics=metrics)
+
+
+def execute_seed(
+    spec: RunSpec, via: str, stop: threading.Event, progress: SeedProgress
+) -> RunOutcome:
+    """Run one seed ``via`` the graph or the library loop; an exception becomes its error."""
+    runner = run_one if via == "graph" else run_library
+    try:
+        return runner(spec, stop, progress)
+    except Exception as error:  # e.g. no free ROS domain: this seed fails, not the others
+        return RunOutcome(spec.case, spec.run_dir, error=f"{type(error).__name__}: {error}")
 
 
 # --- the progress line -------------------------------------------------------------------------
@@ -240,11 +299,23 @@ def run_monte_carlo(
     mode: str = "lockstep",
     timeout_s: float | None = None,
     jobs: int = 1,
+    via: str = "graph",
+    cluster: str | None = None,
     stream: IO[str] = sys.stderr,
 ) -> int:
-    """``uvms run --seeds N``: seeds ``seed_base .. seed_base + N - 1`` of one case; exit code."""
+    """``uvms run --seeds N``: seeds ``seed_base .. seed_base + N - 1`` of one case; exit code.
+
+    via: ``graph`` (runner.run_one) or ``library`` (:func:`run_library`, lockstep only).
+    cluster: None (``jobs`` threads of this process), ``local`` (an embedded Dask LocalCluster of
+    ``jobs`` worker processes on 127.0.0.1) or the ``tcp://HOST:PORT`` of a Dask scheduler
+    (uvms_bringup.cluster).
+    """
     if seeds < 1:
         print(f"uvms run: --seeds {seeds}: expected at least 1", file=stream)
+        return EXIT_FAILED
+    if via not in VIAS or (via == "library" and mode != "lockstep"):
+        wanted = "in lockstep" if via in VIAS else f"one of {', '.join(VIAS)}"
+        print(f"uvms run: --via {via}: expected {wanted}", file=stream)
         return EXIT_FAILED
     resolved = checked_scenario(scenario, mode, stream)
     if resolved is None:
@@ -283,37 +354,29 @@ def run_monte_carlo(
         for s in chosen
     }
     progress = MonteCarloProgress(len(chosen), stream)
+    where = f"{max(1, jobs)} at a time" if cluster is None else f"on the Dask cluster {cluster}"
     progress.note(
-        f"monte carlo: {name}, {case}, seeds {chosen[0]}..{chosen[-1]}, {max(1, jobs)} at a "
-        f"time -> {out}"
+        f"monte carlo: {name}, {case} via the {via} loop, seeds {chosen[0]}..{chosen[-1]}, "
+        f"{where} -> {out}"
     )
     stop = threading.Event()
-
-    def run_seed(seed: int) -> RunOutcome | None:
-        if stop.is_set():
-            return None  # Ctrl-C before this seed started
-        progress.started(seed)
-        spec = specs[seed]
-        try:
-            outcome = run_one(spec, stop, lambda _c, t, d, _r: progress.step(seed, t, d))
-        except Exception as error:  # e.g. no free ROS domain: this seed fails, not the others
-            outcome = RunOutcome(case, spec.run_dir, error=f"{type(error).__name__}: {error}")
-        failed = outcome.error is not None and not outcome.interrupted
-        progress.ended(seed, failed, _report(seed, outcome))
-        return outcome
-
     with stop_on_signals(stop):
-        if jobs <= 1 or len(chosen) == 1:
-            for seed in chosen:
-                results[seed].outcome = run_seed(seed)
+        if cluster is None:
+            outcomes = _run_here(specs, via, jobs, stop, progress)
         else:
-            with ThreadPoolExecutor(max_workers=jobs) as pool:
-                futures = {pool.submit(run_seed, seed): seed for seed in chosen}
-                for future in as_completed(futures):
-                    results[futures[future]].outcome = future.result()
-    progress.close()
+            from uvms_bringup.cluster import ClusterError, run_on_cluster
 
-    summary = monte_carlo_summary(name, str(path), case, mode, list(results.values()))
+            try:
+                outcomes = run_on_cluster(cluster, max(1, jobs), specs, via, stop, progress)
+            except ClusterError as error:
+                progress.close()
+                print(f"uvms run: --cluster {cluster}: {error}", file=stream)
+                return EXIT_FAILED
+    progress.close()
+    for seed, outcome in outcomes.items():
+        results[seed].outcome = outcome
+
+    summary = monte_carlo_summary(name, str(path), case, mode, list(results.values()), via)
     (out / "summary.json").write_text(to_json(summary))
     (out / "summary.md").write_text(summary_table(summary))
     ok_metrics = [r.outcome.metrics for r in results.values() if _ok(r)]
@@ -337,6 +400,37 @@ def run_monte_carlo(
     return EXIT_FAILED if summary["failed"] or summary["completed"] < seeds else 0
 
 
+def _run_here(
+    specs: Mapping[int, RunSpec],
+    via: str,
+    jobs: int,
+    stop: threading.Event,
+    progress: MonteCarloProgress,
+) -> dict[int, RunOutcome | None]:
+    """The seeds in this process, ``jobs`` threads at a time; None for a seed not started."""
+
+    def run_seed(seed: int) -> RunOutcome | None:
+        if stop.is_set():
+            return None  # Ctrl-C before this seed started
+        progress.started(seed)
+        outcome = execute_seed(
+            specs[seed], via, stop, lambda _c, t, d, _r: progress.step(seed, t, d)
+        )
+        progress.ended(seed, seed_failed(outcome), seed_report(seed, outcome))
+        return outcome
+
+    if jobs <= 1 or len(specs) == 1:
+        return {seed: run_seed(seed) for seed in specs}
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        futures = {pool.submit(run_seed, seed): seed for seed in specs}
+        return {futures[future]: future.result() for future in as_completed(futures)}
+
+
+def seed_failed(outcome: RunOutcome) -> bool:
+    """Whether a seed's outcome is a failure (an interrupted seed is not one)."""
+    return outcome.error is not None and not outcome.interrupted
+
+
 def _ok(result: SeedResult) -> bool:
     return (
         result.outcome is not None
@@ -349,7 +443,8 @@ def _summarized(metrics: Mapping[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in metrics.items() if k not in NOT_SUMMARIZED}
 
 
-def _report(seed: int, outcome: RunOutcome) -> str:
+def seed_report(seed: int, outcome: RunOutcome) -> str:
+    """The one-line report of a seed that ended (warnings first)."""
     if outcome.interrupted:
         return f"uvms run: seed {seed} interrupted: {outcome.error}"
     if outcome.error is not None:
@@ -372,7 +467,12 @@ def _g(value: Any) -> str:
 
 
 def monte_carlo_summary(
-    scenario: str, scenario_file: str, case: str, mode: str, results: Sequence[SeedResult]
+    scenario: str,
+    scenario_file: str,
+    case: str,
+    mode: str,
+    results: Sequence[SeedResult],
+    via: str = "graph",
 ) -> dict[str, Any]:
     """summary.json: statistics over the seeds that succeeded, each seed, the failed ones."""
     from uvms_analysis.summary import summarize
@@ -389,6 +489,7 @@ def monte_carlo_summary(
         "scenario_file": scenario_file,
         "case": case,
         "mode": mode,
+        "via": via,
         "seeds": [r.seed for r in results],
         "completed": len(ok),
         "failed": [

@@ -3,7 +3,11 @@
 Pure part (no ROS): the variation files, the summary of given per-seed metrics, a failing seed,
 Ctrl-C, the usage errors; run_one is replaced by a fake that makes metrics from the seed's
 scenario file. Graph part: `uvms run --seeds 2 --jobs 2` of a 2 s arc, its summary checked
-against the metrics of the two bags.
+against the metrics of the two bags. Dask part (uvms_bringup/cluster.py, `--cluster`): the
+embedded LocalCluster (two worker processes, the library loop, a 1 s arc) gives the per-seed
+metrics and summary of `--jobs 2` in this process and listens on 127.0.0.1 only; an in-process
+cluster (threads, reached by its tcp:// address like a remote scheduler) runs the fakes: failed
+seeds reported, Ctrl-C, a worker that does not see --out.
 """
 
 from __future__ import annotations
@@ -20,9 +24,10 @@ from pathlib import Path
 
 import matplotlib.image
 import numpy as np
+import psutil
 import pytest
 
-from uvms_bringup import cli, monte_carlo
+from uvms_bringup import cli, cluster, isolation, monte_carlo
 from uvms_bringup.runner import RunOutcome
 from uvms_model.paths import config_dir
 from uvms_model.scenario import load_scenario, scenario_path
@@ -134,11 +139,18 @@ def test_summary_of_the_seeds_matches_numpy_and_names_the_worst_seed(tmp_path, m
     assert matplotlib.image.imread(out / "histograms.png").std() > 0.01
 
 
-def test_a_failing_seed_is_reported_and_the_others_still_finish(tmp_path, monkeypatch):
+@pytest.mark.parametrize("where", ["threads", "cluster"])
+def test_a_failing_seed_is_reported_and_the_others_still_finish(
+    tmp_path, monkeypatch, request, where
+):
+    """In two threads of this process, and on a cluster (the in-process one, by its address)."""
     fake = _FakeRuns(raises=1, fails=3)
     monkeypatch.setattr(monte_carlo, "run_one", fake)
+    address = request.getfixturevalue("threads_cluster") if where == "cluster" else None
     out, stream = tmp_path / "mc", io.StringIO()
-    code = monte_carlo.run_monte_carlo("paper_arc", "proposed_c1", 5, out, jobs=2, stream=stream)
+    code = monte_carlo.run_monte_carlo(
+        "paper_arc", "proposed_c1", 5, out, jobs=2, cluster=address, stream=stream
+    )
     assert code == 1
     assert sorted(fake.ran) == [0, 1, 2, 3, 4]
     summary = json.loads((out / "summary.json").read_text())
@@ -154,6 +166,8 @@ def test_a_failing_seed_is_reported_and_the_others_still_finish(tmp_path, monkey
     assert "FAILED seed 3: the planner died (fake)" in text
     assert "seeds 5/5 finished, 0 running, 2 failed" in text
     assert "seed 3 failed:" in (out / "summary.md").read_text()
+    if address is not None:
+        assert f"on the Dask cluster {address}" in text
 
 
 def test_an_interrupt_stops_starting_seeds_and_exits_130(tmp_path, monkeypatch):
@@ -294,3 +308,145 @@ def test_an_interrupt_with_parallel_seeds_lets_the_running_ones_end_and_starts_n
     assert sorted(summary["interrupted"]) == [0, 1]
     assert summary["not_run"] == [2, 3, 4]
     assert summary["failed"] == []
+
+
+# --- Dask: the seeds on a cluster (uvms_bringup/cluster.py) ------------------------------------
+
+
+def _reproducible(metrics: dict) -> dict:
+    return {k: v for k, v in metrics.items() if k not in monte_carlo.WALL_CLOCK_METRICS}
+
+
+@pytest.mark.slow
+def test_two_local_cluster_workers_give_the_metrics_of_jobs_2(tmp_path):
+    scenario = short_arc(tmp_path / "scenarios", duration_s=1.0)
+    outs, texts = {}, {}
+    for name, where in (("jobs", None), ("dask", cluster.LOCAL)):
+        stream = io.StringIO()
+        outs[name] = tmp_path / name
+        code = monte_carlo.run_monte_carlo(
+            str(scenario),
+            "proposed_c1",
+            3,
+            outs[name],
+            jobs=2,
+            via="library",
+            cluster=where,
+            stream=stream,
+        )
+        texts[name] = stream.getvalue()
+        assert code == 0, texts[name]
+    assert "on the Dask cluster local" in texts["dask"]
+    assert "seeds 3/3 finished, 0 running, 0 failed" in texts["dask"]
+    summaries = {n: json.loads((out / "summary.json").read_text()) for n, out in outs.items()}
+    assert summaries["dask"]["via"] == "library" and summaries["dask"]["completed"] == 3
+    for jobs_run, dask_run in zip(
+        summaries["jobs"]["runs"], summaries["dask"]["runs"], strict=True
+    ):
+        assert dask_run["seed"] == jobs_run["seed"]
+        written = json.loads((Path(dask_run["run_dir"]) / "metrics.json").read_text())
+        assert _reproducible(written) == _reproducible(dask_run["metrics"])
+        assert _reproducible(dask_run["metrics"]) == _reproducible(jobs_run["metrics"])
+        assert written["steps"] == 101  # 1 s at 100 Hz, both ends
+    for key, stats in summaries["jobs"]["statistics"].items():
+        if key not in monte_carlo.WALL_CLOCK_METRICS:
+            assert summaries["dask"]["statistics"][key] == stats, key
+    # the seeds differ from each other: the variations reached the workers
+    rms = [run["metrics"]["ee_position_error_rms_m"] for run in summaries["dask"]["runs"]]
+    assert len(set(rms)) == 3
+
+
+def test_the_local_cluster_listens_on_loopback_only():
+    with cluster.connect(cluster.LOCAL, 2) as client:
+        info = client.scheduler_info()
+        assert len(info["workers"]) == 2
+        addresses = [info["address"], *info["workers"]]
+        addresses += [worker["nanny"] for worker in info["workers"].values()]
+        assert all(a.startswith(f"tcp://{cluster.LOOPBACK}:") for a in addresses), addresses
+        here = psutil.Process()
+        listening = [
+            (process.pid, connection.laddr)
+            for process in [here, *here.children(recursive=True)]
+            for connection in process.net_connections(kind="inet")
+            if connection.status == psutil.CONN_LISTEN
+        ]
+    assert len(listening) >= 5  # scheduler, its HTTP port, two workers, two nannies
+    assert all(laddr.ip == cluster.LOOPBACK for _, laddr in listening), listening
+
+
+@pytest.fixture(scope="module")
+def threads_cluster():
+    """An in-process cluster of two one-thread workers on 127.0.0.1: fakes patched here apply."""
+    from distributed import LocalCluster
+
+    with LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=False,
+        protocol="tcp://",  # not inproc: reached by address, as a remote scheduler is
+        host=cluster.LOOPBACK,
+        dashboard_address=f"{cluster.LOOPBACK}:0",
+    ) as local:
+        yield local.scheduler_address
+
+
+def test_an_interrupt_cancels_the_seeds_not_started_and_stops_the_running_ones(
+    tmp_path, monkeypatch, threads_cluster
+):
+    stop = threading.Event()
+    progress = monte_carlo.MonteCarloProgress(4, io.StringIO())
+
+    def runs(spec, seed_stop, report):
+        seed = int(spec.run_dir.name.removeprefix("seed_"))
+        if seed == 0:  # Ctrl-C (runner.stop_on_signals) once both seeds run, as the client sees
+            deadline = time.monotonic() + 30
+            while "2 running" not in progress.line() and time.monotonic() < deadline:
+                time.sleep(0.05)
+            stop.set()
+        deadline = time.monotonic() + 30
+        while not seed_stop.is_set() and time.monotonic() < deadline:
+            report(spec.case, 0.5, 30.0, None)  # the stop request comes with the reports
+            time.sleep(0.05)
+        assert seed_stop.is_set(), "the stop did not reach the worker"
+        return RunOutcome(spec.case, spec.run_dir, error="interrupted", interrupted=True)
+
+    monkeypatch.setattr(monte_carlo, "run_one", runs)
+    files = monte_carlo.write_variations(
+        monte_carlo.checked_scenario("paper_arc", "lockstep", io.StringIO())[0],
+        range(4),
+        tmp_path / "variations",
+    )
+    specs = {
+        seed: monte_carlo.SeedRunSpec(f, f.stem, 30.0, "pse_c1", tmp_path / f"seed_{seed:03d}")
+        for seed, f in files.items()
+    }
+    outcomes = cluster.run_on_cluster(threads_cluster, 2, specs, "graph", stop, progress)
+    assert [outcomes[s].interrupted for s in (0, 1)] == [True, True]
+    assert outcomes[2] is None and outcomes[3] is None
+
+
+def test_workers_that_do_not_see_the_output_folder_are_named(tmp_path, threads_cluster):
+    with cluster.connect(threads_cluster, 2) as client:
+        cluster.check_workers(client, tmp_path)
+        with pytest.raises(cluster.ClusterError, match=r"2 worker\(s\) do not see .*same path"):
+            cluster.check_workers(client, tmp_path / "elsewhere")
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--cluster", "local"], "--cluster needs --seeds"),
+        (["--seeds", "2", "--cluster", "127.0.0.1:8786"], "expected local or tcp://HOST:PORT"),
+        (["--seeds", "2", "--network", "external", "--cluster", "local"], "needs --network host"),
+        (["--seeds", "2", "--via", "library", "--mode", "realtime"], "lockstep only"),
+    ],
+)
+def test_cluster_usage_errors_exit_2_before_anything_runs(
+    tmp_path, capsys, monkeypatch, extra, message
+):
+    monkeypatch.setenv(isolation.NETWORK_VARIABLE, isolation.HOST)  # cli.main sets --network
+    out = tmp_path / "out"
+    args = ["run", "--scenario", "paper_arc", "--case", "pse_c1", "--out", str(out), *extra]
+    assert cli.main(args) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()

@@ -45,6 +45,7 @@ ROSDEP_KEY_OF_MODULE = {
     "matplotlib": "python3-matplotlib",
     "mpl_toolkits": "python3-matplotlib",
     "pinocchio": "pinocchio",
+    "distributed": "python3-distributed",
     "rosbags": "python3-rosbags-pip",
     "mcap": "python3-mcap-pip",
 }

@@ -1,0 +1,248 @@
+"""Monte Carlo seeds on a Dask distributed cluster: ``uvms run --seeds N --cluster ADDRESS``.
+
+``--cluster local`` starts an embedded ``distributed.LocalCluster`` of ``--jobs`` worker
+processes (one thread each) that listens on 127.0.0.1 only (scheduler, workers, nannies and the
+scheduler's HTTP port, a free one): nothing is reachable from another machine.
+``--cluster tcp://HOST:PORT`` connects to a scheduler started with ``dask scheduler``, whose
+workers (``dask worker tcp://HOST:PORT``) may be on other machines; ``--jobs`` is then not used,
+the workers' threads decide how many seeds run at once.
+
+Each seed is one task, :func:`seed_task`: monte_carlo.execute_seed on the worker, the graph or the
+library loop, into ``<out>/seed_<s>/`` (the worker writes there itself: ``--out`` must be the
+same folder on every worker's machine, a shared file system; :func:`run_on_cluster` checks that
+each worker sees it before any seed is sent). The task's result is the seed's RunOutcome (metrics
+or error); the client prints the same per-seed lines and progress line as the local run
+(monte_carlo.MonteCarloProgress), from the ``started`` and ``step`` events the tasks log on the
+scheduler (Worker.log_event, Client.subscribe_topic). A task that raises, or a worker that dies
+under it (KilledWorker), fails that seed only. Ctrl-C: the seeds not started are cancelled, then
+a ``distributed.Event`` is set that the running ones look at with their progress reports (at
+most once a second; the library loop at its next simulated second, a graph once it steps: one
+still starting up starts first), and they stop as they do locally (the graph stops its nodes in
+order); the summary of the finished ones is written.
+
+A graph per seed on a cluster: each seed's graph takes a ROS domain with
+uvms_bringup.domains.DomainLease on the worker's machine, a lock file in that machine's temporary
+folder, so the workers of one machine never share a domain, and the ``host`` network (the only
+one allowed with --cluster) keeps each machine's DDS traffic on that machine, so the same domain
+id leased on two machines is two separate graphs. With ``--network external`` the leases of two
+machines would not know of each other and two graphs could meet on one domain: refused.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import threading
+import time
+import uuid
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Final
+
+from uvms_bringup import isolation
+from uvms_bringup.monte_carlo import (
+    MonteCarloProgress,
+    execute_seed,
+    seed_failed,
+    seed_report,
+)
+from uvms_bringup.runner import RunOutcome, RunSpec
+
+if TYPE_CHECKING:
+    from distributed import Client, Future
+
+LOCAL: Final = "local"
+LOOPBACK: Final = "127.0.0.1"
+CONNECT_TIMEOUT_S: Final = 30.0  # to reach the scheduler, and for its first worker
+# A running seed logs its simulated time, and looks for the stop request, at most this often.
+STEP_EVENT_PERIOD_S: Final = 1.0
+POLL_S: Final = 0.25  # the client looks at its futures and the stop request this often
+
+
+class ClusterError(RuntimeError):
+    """The cluster cannot run the campaign; the text is the whole message for the user."""
+
+
+def check_address(address: str) -> None:
+    """``local`` or ``tcp://HOST:PORT``; ClusterError otherwise."""
+    if address == LOCAL:
+        return
+    host, _, port = address.removeprefix("tcp://").rpartition(":")
+    if not address.startswith("tcp://") or not host or not port.isdigit():
+        raise ClusterError(f"expected {LOCAL} or tcp://HOST:PORT, got {address!r}")
+
+
+def check_network(via: str, network: str) -> None:
+    """ClusterError for a graph per seed on another network than ``host`` (see the module)."""
+    if via == "graph" and network != isolation.HOST:
+        raise ClusterError(
+            f"--network {network}: a graph per seed on a cluster needs --network host (each "
+            "machine's domain leases keep its own graphs apart, not another machine's)"
+        )
+
+
+@contextmanager
+def connect(address: str, workers: int) -> Iterator[Client]:
+    """A Client of the embedded LocalCluster (``local``, on 127.0.0.1) or of a scheduler."""
+    check_address(address)
+    from distributed import Client, LocalCluster
+
+    if address == LOCAL:
+        with (
+            LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                host=LOOPBACK,
+                scheduler_port=0,
+                dashboard_address=f"{LOOPBACK}:0",
+                worker_dashboard_address=f"{LOOPBACK}:0",
+            ) as local,
+            Client(local) as client,
+        ):
+            yield client
+        return
+    try:
+        client = Client(address, timeout=CONNECT_TIMEOUT_S)
+    except (OSError, TimeoutError) as error:
+        raise ClusterError(f"cannot reach the scheduler: {error}") from None
+    with client:
+        try:
+            client.wait_for_workers(1, timeout=CONNECT_TIMEOUT_S)
+        except TimeoutError:
+            raise ClusterError(
+                f"no worker joined the scheduler within {CONNECT_TIMEOUT_S:.0f} s (start one "
+                f"with `dask worker {address}`)"
+            ) from None
+        yield client
+
+
+def _worker_sees(folder: str) -> tuple[str, bool]:
+    """(host name, whether ``folder`` is a folder here): run on each worker."""
+    return socket.gethostname(), Path(folder).is_dir()
+
+
+def check_workers(client: Client, folder: Path) -> None:
+    """ClusterError naming the workers that do not see ``folder`` (not a shared file system)."""
+    blind = [
+        f"{address} on {host}"
+        for address, (host, seen) in client.run(_worker_sees, str(folder)).items()
+        if not seen
+    ]
+    if blind:
+        raise ClusterError(
+            f"{len(blind)} worker(s) do not see {folder} ({', '.join(blind)}): --out must be a "
+            "folder the workers reach at the same path"
+        )
+
+
+def seed_task(
+    seed: int, spec: RunSpec, via: str, network: str, topic: str, stop_name: str
+) -> RunOutcome:
+    """One seed on a worker: monte_carlo.execute_seed, its events on ``topic``, stop on request."""
+    from distributed import Event, get_client, get_worker
+
+    worker = get_worker()
+    os.environ[isolation.NETWORK_VARIABLE] = network  # graph_environment reads it
+    stop = threading.Event()
+    remote = Event(stop_name, client=get_client())
+    last = 0.0
+
+    def step(_case: str, t: float, duration: float, _rtf: float | None) -> None:
+        nonlocal last
+        now = time.monotonic()
+        if now - last >= STEP_EVENT_PERIOD_S or t >= duration:
+            last = now
+            worker.log_event(topic, {"seed": seed, "t": t, "duration": duration})
+            if remote.is_set():
+                stop.set()
+
+    worker.log_event(topic, {"seed": seed, "started": True})
+    return execute_seed(spec, via, stop, step)
+
+
+def run_on_cluster(
+    address: str,
+    workers: int,
+    specs: Mapping[int, RunSpec],
+    via: str,
+    stop: threading.Event,
+    progress: MonteCarloProgress,
+) -> dict[int, RunOutcome | None]:
+    """The seeds as tasks on the cluster at ``address``; None for a seed that never started."""
+    from distributed import Event
+
+    folder = next(iter(specs.values())).scenario_path.parent
+    network = isolation.network_of(os.environ)
+    check_network(via, network)
+    outcomes: dict[int, RunOutcome | None] = dict.fromkeys(specs)
+    with connect(address, workers) as client:
+        check_workers(client, folder)
+        campaign = uuid.uuid4().hex[:12]
+        topic, stop_name = f"uvms-mc-{campaign}", f"uvms-mc-stop-{campaign}"
+        ended: set[int] = set()
+        started: set[int] = set()
+        lock = threading.Lock()
+
+        def on_event(event: tuple[float, Any]) -> None:
+            message = event[1]
+            seed = message["seed"]
+            with lock:
+                if seed in ended:
+                    return
+                if message.get("started"):
+                    started.add(seed)
+                    progress.started(seed)
+                else:
+                    progress.step(seed, message["t"], message["duration"])
+
+        client.subscribe_topic(topic, on_event)
+        futures: dict[Future, int] = {
+            client.submit(
+                seed_task,
+                seed,
+                spec,
+                via,
+                network,
+                topic,
+                stop_name,
+                key=f"uvms-seed-{seed}-{campaign}",
+                pure=False,
+            ): seed
+            for seed, spec in specs.items()
+        }
+        pending = set(futures)
+        stopping = False
+        while pending:
+            if stop.is_set() and not stopping:
+                # Cancel first: a running seed that stops cannot let a waiting one start.
+                stopping = True
+                with lock:
+                    waiting = [f for f in pending if futures[f] not in started]
+                client.cancel(waiting)
+                pending -= set(waiting)
+                Event(stop_name, client=client).set()
+            for future in [f for f in pending if f.done()]:
+                pending.discard(future)
+                seed = futures[future]
+                outcome = _outcome(future, specs[seed], stopping)
+                with lock:
+                    ended.add(seed)
+                    progress.ended(seed, seed_failed(outcome), seed_report(seed, outcome))
+                outcomes[seed] = outcome
+            time.sleep(POLL_S)
+        client.unsubscribe_topic(topic)
+    return outcomes
+
+
+def _outcome(future: Future, spec: RunSpec, stopping: bool) -> RunOutcome:
+    """The task's RunOutcome, or the error of a task that raised or whose worker died."""
+    if future.status == "finished":
+        return future.result()
+    if future.status == "cancelled":
+        text = "on the cluster: cancelled"
+    else:
+        error = future.exception()
+        text = f"on the cluster: {type(error).__name__}: {error}"
+    return RunOutcome(spec.case, spec.run_dir, error=text, interrupted=stopping)
