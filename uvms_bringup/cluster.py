@@ -57,6 +57,7 @@ LOOPBACK: Final = "127.0.0.1"
 CONNECT_TIMEOUT_S: Final = 30.0  # to reach the scheduler, and for its first worker
 # A running seed logs its simulated time, and looks for the stop request, at most this often.
 STEP_EVENT_PERIOD_S: Final = 1.0
+STOP_GRACE_S: Final = 90.0  # after Ctrl-C, how long the running seeds may take to stop
 POLL_S: Final = 0.25  # the client looks at its futures and the stop request this often
 
 
@@ -98,6 +99,7 @@ def connect(address: str, workers: int) -> Iterator[Client]:
                 scheduler_port=0,
                 dashboard_address=f"{LOOPBACK}:0",
                 worker_dashboard_address=f"{LOOPBACK}:0",
+                preload=[__name__],  # dask_setup below
             ) as local,
             Client(local) as client,
         ):
@@ -116,6 +118,13 @@ def connect(address: str, workers: int) -> Iterator[Client]:
                 f"with `dask worker {address}`)"
             ) from None
         yield client
+
+
+def dask_setup(worker: object) -> None:
+    """Preload of the embedded LocalCluster's worker processes: a process group of their own,
+    so that the terminal's Ctrl-C reaches the client only, which stops the seeds in order (the
+    nodes of a graph have sessions of their own already, uvms_bringup.processes)."""
+    os.setpgrp()
 
 
 def _worker_sees(folder: str) -> tuple[str, bool]:
@@ -214,15 +223,30 @@ def run_on_cluster(
         }
         pending = set(futures)
         stopping = False
+        deadline = float("inf")
         while pending:
             if stop.is_set() and not stopping:
                 # Cancel first: a running seed that stops cannot let a waiting one start.
-                stopping = True
+                stopping, deadline = True, time.monotonic() + STOP_GRACE_S
                 with lock:
                     waiting = [f for f in pending if futures[f] not in started]
                 client.cancel(waiting)
                 pending -= set(waiting)
                 Event(stop_name, client=client).set()
+            if time.monotonic() > deadline:  # e.g. its worker was lost: not waited for
+                client.cancel(list(pending))
+                for future in pending:
+                    seed = futures[future]
+                    outcomes[seed] = RunOutcome(
+                        specs[seed].case,
+                        specs[seed].run_dir,
+                        error=f"did not stop within {STOP_GRACE_S:.0f} s of the interrupt",
+                        interrupted=True,
+                    )
+                    with lock:
+                        ended.add(seed)
+                        progress.ended(seed, False, seed_report(seed, outcomes[seed]))
+                break
             for future in [f for f in pending if f.done()]:
                 pending.discard(future)
                 seed = futures[future]
