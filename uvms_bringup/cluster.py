@@ -15,9 +15,9 @@ or error); the client prints the same per-seed lines and progress line as the lo
 (monte_carlo.MonteCarloProgress), from the ``started`` and ``step`` events the tasks log on the
 scheduler (Worker.log_event, Client.subscribe_topic). A task that raises, or a worker that dies
 under it (KilledWorker), fails that seed only. Ctrl-C: the seeds not started are cancelled, then
-a ``distributed.Event`` is set that the running ones look at with their progress reports (at
-most once a second; the library loop at its next simulated second, a graph once it steps: one
-still starting up starts first), and they stop as they do locally (the graph stops its nodes in
+each worker is told (Client.run), its running seeds see it with their next progress report (the
+library loop once a simulated second, a graph once it steps: one still starting up starts
+first), and they stop as they do locally (the graph stops its nodes in
 order); the summary of the finished ones is written.
 
 A graph per seed on a cluster: each seed's graph takes a ROS domain with
@@ -55,8 +55,7 @@ if TYPE_CHECKING:
 LOCAL: Final = "local"
 LOOPBACK: Final = "127.0.0.1"
 CONNECT_TIMEOUT_S: Final = 30.0  # to reach the scheduler, and for its first worker
-# A running seed logs its simulated time, and looks for the stop request, at most this often.
-STEP_EVENT_PERIOD_S: Final = 1.0
+STEP_EVENT_PERIOD_S: Final = 1.0  # a running seed logs its simulated time at most this often
 STOP_GRACE_S: Final = 90.0  # after Ctrl-C, how long the running seeds may take to stop
 POLL_S: Final = 0.25  # the client looks at its futures and the stop request this often
 
@@ -146,29 +145,38 @@ def check_workers(client: Client, folder: Path) -> None:
         )
 
 
-def seed_task(
-    seed: int, spec: RunSpec, via: str, network: str, topic: str, stop_name: str
-) -> RunOutcome:
-    """One seed on a worker: monte_carlo.execute_seed, its events on ``topic``, stop on request."""
-    from distributed import Event, get_client, get_worker
+_STOPPED: set[str] = set()  # the campaigns asked to stop, in this worker process
+
+
+def _request_stop(campaign: str) -> None:
+    """Run on each worker (Client.run) after Ctrl-C: the campaign's running seeds stop."""
+    _STOPPED.add(campaign)
+
+
+def seed_task(seed: int, spec: RunSpec, via: str, network: str, campaign: str) -> RunOutcome:
+    """One seed on a worker: monte_carlo.execute_seed, its events logged, stop on request."""
+    from distributed import get_worker
 
     worker = get_worker()
     os.environ[isolation.NETWORK_VARIABLE] = network  # graph_environment reads it
     stop = threading.Event()
-    remote = Event(stop_name, client=get_client())
     last = 0.0
 
     def step(_case: str, t: float, duration: float, _rtf: float | None) -> None:
         nonlocal last
+        if campaign in _STOPPED:
+            stop.set()
         now = time.monotonic()
         if now - last >= STEP_EVENT_PERIOD_S or t >= duration:
             last = now
-            worker.log_event(topic, {"seed": seed, "t": t, "duration": duration})
-            if remote.is_set():
-                stop.set()
+            worker.log_event(_topic(campaign), {"seed": seed, "t": t, "duration": duration})
 
-    worker.log_event(topic, {"seed": seed, "started": True})
+    worker.log_event(_topic(campaign), {"seed": seed, "started": True})
     return execute_seed(spec, via, stop, step)
+
+
+def _topic(campaign: str) -> str:
+    return f"uvms-mc-{campaign}"
 
 
 def run_on_cluster(
@@ -180,8 +188,6 @@ def run_on_cluster(
     progress: MonteCarloProgress,
 ) -> dict[int, RunOutcome | None]:
     """The seeds as tasks on the cluster at ``address``; None for a seed that never started."""
-    from distributed import Event
-
     folder = next(iter(specs.values())).scenario_path.parent
     network = isolation.network_of(os.environ)
     check_network(via, network)
@@ -189,7 +195,6 @@ def run_on_cluster(
     with connect(address, workers) as client:
         check_workers(client, folder)
         campaign = uuid.uuid4().hex[:12]
-        topic, stop_name = f"uvms-mc-{campaign}", f"uvms-mc-stop-{campaign}"
         ended: set[int] = set()
         started: set[int] = set()
         lock = threading.Lock()
@@ -206,7 +211,7 @@ def run_on_cluster(
                 else:
                     progress.step(seed, message["t"], message["duration"])
 
-        client.subscribe_topic(topic, on_event)
+        client.subscribe_topic(_topic(campaign), on_event)
         futures: dict[Future, int] = {
             client.submit(
                 seed_task,
@@ -214,8 +219,7 @@ def run_on_cluster(
                 spec,
                 via,
                 network,
-                topic,
-                stop_name,
+                campaign,
                 key=f"uvms-seed-{seed}-{campaign}",
                 pure=False,
             ): seed
@@ -232,7 +236,7 @@ def run_on_cluster(
                     waiting = [f for f in pending if futures[f] not in started]
                 client.cancel(waiting)
                 pending -= set(waiting)
-                Event(stop_name, client=client).set()
+                client.run(_request_stop, campaign)
             if time.monotonic() > deadline:  # e.g. its worker was lost: not waited for
                 client.cancel(list(pending))
                 for future in pending:
@@ -256,7 +260,7 @@ def run_on_cluster(
                     progress.ended(seed, seed_failed(outcome), seed_report(seed, outcome))
                 outcomes[seed] = outcome
             time.sleep(POLL_S)
-        client.unsubscribe_topic(topic)
+        client.unsubscribe_topic(_topic(campaign))
     return outcomes
 
 

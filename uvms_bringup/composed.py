@@ -11,11 +11,16 @@ added to the executor (it takes no callback: the in-process form of the runner's
 SIGUSR1, which the runner sends once the recorder has heard step 0 of the plant and the planner.
 End: the plant's ``done`` (exit_on_finish) or SIGINT/SIGTERM; then the recorder drains its queues
 and closes the bag, as its own main() does. Exit code: the plant's.
+
+The executor is rclpy's SingleThreadedExecutor; ``UVMS_COMPOSED_EXECUTOR=events`` in the
+environment (an evaluation knob of bench/bench_composed.py, not an option of ``uvms run``) takes
+rclpy.experimental.EventsExecutor instead, the C++ events executor of the Jazzy wheels.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import signal
 import sys
 import threading
@@ -25,12 +30,16 @@ from typing import Any
 
 RELEASE_SIGNAL = signal.SIGUSR1
 """The runner's signal to add the controller to the executor (start stepping)."""
+EXECUTOR_VARIABLE = "UVMS_COMPOSED_EXECUTOR"
+"""``single`` (default: SingleThreadedExecutor) or ``events`` (rclpy's EventsExecutor)."""
+EXECUTORS = ("single", "events")
 
 
 def main(args: list[str] | None = None) -> None:
     """Run the four nodes of one case until the plant is done or a stop signal; exit code."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
+    from rclpy.experimental import EventsExecutor
     from rclpy.signals import SignalHandlerOptions
 
     from uvms_bringup.recorder import DRAIN_MAX_S, QUIET_S, RecorderNode
@@ -43,6 +52,13 @@ def main(args: list[str] | None = None) -> None:
         print("usage: python -m uvms_bringup.composed <overrides.json>", file=sys.stderr)
         sys.exit(2)
     overrides: dict[str, dict[str, Any]] = json.loads(Path(argv[0]).read_text())
+    choice = os.environ.get(EXECUTOR_VARIABLE) or EXECUTORS[0]
+    if choice not in EXECUTORS:
+        print(
+            f"{EXECUTOR_VARIABLE}={choice}: expected one of {', '.join(EXECUTORS)}",
+            file=sys.stderr,
+        )
+        sys.exit(2)
     stop, release = threading.Event(), threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(signum, lambda *_: stop.set())
@@ -59,7 +75,7 @@ def main(args: list[str] | None = None) -> None:
         }
         for role, cls in classes.items():
             nodes[role] = cls(parameter_overrides=_parameters(overrides[role]))
-        executor = SingleThreadedExecutor()
+        executor = EventsExecutor() if choice == "events" else SingleThreadedExecutor()
         for role in ("recorder", "planner", "plant"):
             executor.add_node(nodes[role])
         plant, recorder = nodes["plant"], nodes["recorder"]
