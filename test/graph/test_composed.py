@@ -3,7 +3,8 @@
 A 2 s lockstep run of each, at the same time on their own domains: the same metrics (but the
 wall-clock ones) and the same messages in the bag read back (every topic but /diagnostics, whose
 reports come on a wall-clock timer); the order of arrival within a step may differ, the set of
-(topic, stamp, serialized bytes) may not.
+(topic, stamp, serialized bytes) may not. The composed run twice: on the default executor and on
+rclpy's EventsExecutor (UVMS_COMPOSED_EXECUTOR=events, bench/bench_composed.py's evaluation).
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ import json
 
 import pytest
 
+from uvms_bringup.composed import EXECUTOR_VARIABLE
+
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
 CASE = "proposed_c1"
@@ -19,15 +22,19 @@ WALL_CLOCK = ("real_time_factor", "wall_time_s", "domain_id", "git_revision")
 
 
 def test_composed_run_records_the_same_bag_and_metrics_as_the_multi_process_run(
-    tmp_path, graph_tools
+    tmp_path, graph_tools, monkeypatch
 ):
     scenario = graph_tools.short_scenario(tmp_path / "scenarios", duration_s=2.0)
-    runs = {
-        name: graph_tools.start_run(
+    runs = {}
+    for name, extra, executor in (
+        ("multi", (), "single"),
+        ("composed", ("--composed",), "single"),
+        ("events", ("--composed",), "events"),
+    ):
+        monkeypatch.setenv(EXECUTOR_VARIABLE, executor)  # start_run copies the environment
+        runs[name] = graph_tools.start_run(
             "--scenario", str(scenario), "--case", CASE, "--out", str(tmp_path / name), *extra
         )
-        for name, extra in (("multi", ()), ("composed", ("--composed",)))
-    }
     try:
         results = {name: run.communicate(timeout=300) for name, run in runs.items()}
     finally:
@@ -36,6 +43,7 @@ def test_composed_run_records_the_same_bag_and_metrics_as_the_multi_process_run(
     for name, run in runs.items():
         assert run.returncode == 0, results[name][1]
     assert (tmp_path / "composed" / CASE / "logs" / "composed.log").is_file()
+    assert (tmp_path / "events" / CASE / "logs" / "composed.log").is_file()
     assert not (tmp_path / "composed" / CASE / "logs" / "plant.log").exists()
 
     metrics = {
@@ -45,11 +53,13 @@ def test_composed_run_records_the_same_bag_and_metrics_as_the_multi_process_run(
         for key in WALL_CLOCK:
             values.pop(key, None)
     assert metrics["composed"] == metrics["multi"]
+    assert metrics["events"] == metrics["multi"]
     assert metrics["multi"]["steps"] == 201
 
-    multi, composed = (
+    multi, composed, events = (
         sorted(graph_tools.topic_bytes(tmp_path / name / CASE / "bag", exclude=("/diagnostics",)))
-        for name in ("multi", "composed")
+        for name in ("multi", "composed", "events")
     )
     assert len(multi) > 13 * 201
     assert composed == multi
+    assert events == multi
