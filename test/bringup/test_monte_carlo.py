@@ -16,6 +16,7 @@ import io
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import threading
@@ -354,6 +355,33 @@ def test_two_local_cluster_workers_give_the_metrics_of_jobs_2(tmp_path):
     # the seeds differ from each other: the variations reached the workers
     rms = [run["metrics"]["ee_position_error_rms_m"] for run in summaries["dask"]["runs"]]
     assert len(set(rms)) == 3
+
+
+@pytest.mark.slow
+def test_ctrl_c_on_the_terminal_stops_a_local_cluster_campaign_in_order(tmp_path):
+    """The terminal's SIGINT reaches the whole foreground process group: the LocalCluster's
+    workers (a process group of their own) must not die of it, or the campaign hangs."""
+    scenario = short_arc(tmp_path / "scenarios", duration_s=20.0)
+    out, log = tmp_path / "mc", tmp_path / "stderr.txt"
+    seeds = ("--seeds", "4", "--jobs", "2", "--via", "library", "--cluster", "local")
+    command = [sys.executable, "-m", "uvms_bringup.cli", "run", "--scenario", str(scenario)]
+    command += ["--case", "proposed_c1", "--out", str(out), *seeds]
+    with log.open("w") as stderr:
+        run = subprocess.Popen(command, cwd=REPO, stderr=stderr, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 180
+        while "seed 0: " not in log.read_text() and "seed 1: " not in log.read_text():
+            assert run.poll() is None and time.monotonic() < deadline, log.read_text()
+            time.sleep(0.2)
+        os.killpg(run.pid, signal.SIGINT)  # what Ctrl-C on the terminal does
+        assert run.wait(timeout=120) == 130, log.read_text()
+    finally:
+        if run.poll() is None:
+            os.killpg(run.pid, signal.SIGKILL)
+    summary = json.loads((out / "summary.json").read_text())
+    assert 1 <= summary["completed"] < 4 and summary["failed"] == []
+    assert summary["interrupted"] or summary["not_run"]
+    assert "Traceback" not in log.read_text()
 
 
 def test_the_local_cluster_listens_on_loopback_only():
