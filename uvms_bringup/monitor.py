@@ -1,9 +1,10 @@
 """The runner's own view of a run's graph: a monitor node on the run's domain (ARCHITECTURE.md 6).
 
 :class:`GraphMonitor` joins the domain with a small node spun in a thread: /clock for the progress
-line and the real-time factor, /diagnostics for the recorder's matched subscriptions and received
-messages and the plant's reports, and the nodes' parameter services (:class:`ParameterRead`). It
-applies the run's DDS isolation (uvms_bringup.isolation) to the runner's own environment.
+line and the real-time factor, /diagnostics for the recorder's matched subscriptions, received
+messages and newest stamps and the plant's reports, and the nodes' parameter services
+(:class:`ParameterRead`). It applies the run's DDS isolation (uvms_bringup.isolation) to the
+runner's own environment.
 """
 
 from __future__ import annotations
@@ -102,9 +103,10 @@ class GraphMonitor:
         with self._lock:
             return self.statuses.get(name)
 
-    def recorder_reports(self, what: str, topics: Sequence[Topic]) -> bool:
-        """Whether the recorder reports ``what`` (``matched``: a matched publisher, ``received``:
-        a message) for each of ``topics``."""
+    def recorder_reports(self, what: str, topics: Sequence[Topic], at_least: int = 1) -> bool:
+        """Whether the recorder reports ``what`` >= ``at_least`` for each of ``topics``
+        (``matched``: matched publishers, ``received``: messages, ``last_stamp``: the newest
+        stamp received [ns])."""
         status = self.status(NODE_NAMES["recorder"])
         if status is None:
             return False
@@ -112,7 +114,7 @@ class GraphMonitor:
         for topic in topics:
             absolute = topic.name if topic.name.startswith("/") else f"/{topic.name}"
             count = values.get(f"{what} {absolute}")
-            if count is None or int(count) < 1:
+            if count is None or int(count) < at_least:
                 return False
         return True
 

@@ -41,10 +41,11 @@ arrived for a short quiet period (the queues drain), closes the bag and exits 0.
 be written (a full disk) stops the recorder with one line and exit 1, the file left as it is.
 The node reports on /diagnostics (about 1 Hz, and at once when a topic gets its first message or
 its matched publishers change): messages so far and, per topic, the publishers it is matched with
-(``matched <topic>``) and the messages received, repeats included (``received <topic>``); a
-matched subscription alone does not prove that the publisher sends to it (DDS matches the two
-ends separately), a received message does. The runner uses both to
-start the graph in a safe order.
+(``matched <topic>``), the messages received, repeats included (``received <topic>``), and the
+newest stamp received [ns] (``last_stamp <topic>``, once there is one); a matched subscription
+alone does not prove that the publisher sends to it (DDS matches the two ends separately), a
+received message does. The runner uses them to start the graph in a safe order and, at the end
+of a lockstep run, to stop planner and controller only once the recorder has their last step.
 """
 
 from __future__ import annotations
@@ -535,6 +536,7 @@ class RecorderNode(Node):
         self._status_timer = self.create_timer(STATUS_PERIOD_S, self._publish_status, clock=steady)
         self._matched: list[int] = []
         self._received = dict.fromkeys(self._raw_subscriptions, 0)
+        self._last_stamps: dict[str, int] = {}  # the newest stamp received per topic [ns]
         self._received_changed = False
         self._match_timer = self.create_timer(MATCH_CHECK_S, self._check_matches, clock=steady)
         self.get_logger().info(
@@ -578,6 +580,9 @@ class RecorderNode(Node):
                 f"{absolute}: {len(data)}-byte message has no stamp; dropped"
             )
             return
+        newest = self._last_stamps.get(absolute)
+        if newest is None or stamp > newest:
+            self._last_stamps[absolute] = stamp
         if not self._bag.has_topic(absolute):
             self._bag.add_topic(absolute, type_name(topic), self._offered_qos(topic, absolute))
         recorded = self._bag.write(absolute, stamp, bytes(data))
@@ -628,6 +633,10 @@ class RecorderNode(Node):
         values += [
             KeyValue(key=f"received {name}", value=str(count))
             for name, count in self._received.items()
+        ]
+        values += [
+            KeyValue(key=f"last_stamp {name}", value=str(stamp))
+            for name, stamp in self._last_stamps.items()
         ]
         status = DiagnosticStatus(
             level=DiagnosticStatus.OK,

@@ -37,8 +37,15 @@ lockstep bag missing part of a step is reported as a warning). In real time the 
 runs from its start, so the first seconds (until planner and controller hear the plant) are on
 the plant's failsafe and partly unrecorded.
 
-End: the plant exits 0 after reporting "finished" (exit_on_finish); then planner and controller
-get SIGINT, then the recorder (which drains its queues and closes the bag); a process still alive
+End: the plant exits 0 after reporting "finished" (exit_on_finish) once its subscribers have
+acknowledged every message; in lockstep the runner then waits until the recorder reports the last
+step's stamp on every recorded topic (``last_stamp``), so that planner and controller are not
+stopped while the recorder still lacks some of their messages: a reliable reader that is behind
+(starved of CPU: a shared-memory queue overflowed) gets what it lost only when the writer's next
+heartbeat (every 3 s in Fast DDS) brings a repair, and a writer that leaves first takes it along
+(the reader also drops what it holds beyond the gap: a 1 s run of two at a time on 2 busy cores
+kept 42 and 17 of its 101 steps). Then planner and controller get SIGINT, then the recorder
+(which drains its queues and closes the bag); a process still alive
 after the grace period gets SIGTERM, then SIGKILL. A node that exits earlier, a plant that
 aborts, a timeout or Ctrl-C stops everything the same way, and the run fails with the node's name
 and its last log lines; the bag stays readable (a killed recorder's bag is rebuilt from its
@@ -106,6 +113,9 @@ BEFORE_FIRST_STEP: Final = frozenset(
 )
 
 STARTUP_TIMEOUT_S: Final = 60.0  # each start-up stage [s of wall time]
+# Lockstep, after the plant's exit: how long to wait for the recorder to report the last step of
+# every topic before stopping planner and controller anyway (a warning) [s of wall time].
+LAST_STEP_TIMEOUT_S: Final = 30.0
 EXIT_FAILED: Final = 1
 EXIT_INTERRUPTED: Final = 130
 # What the runner takes as a request to stop its runs (in order): Ctrl-C, kill, a closed terminal.
@@ -212,6 +222,7 @@ class _Run:
         self.monitor: GraphMonitor | None = None
         self.parameters: dict[str, dict[str, Any]] = {}
         self._reads: dict[str, ParameterRead] = {}
+        self.warnings: list[str] = []
         self.started_wall = time.monotonic()
         self._runner_log = self.logs / "runner.log"
 
@@ -258,12 +269,19 @@ class _Run:
             f"({process.log_path}):\n{lines}"
         )
 
-    def wait_until(self, condition: Callable[[], bool], what: str, timeout_s: float) -> None:
-        """Wait (polling) until ``condition``; RunError on timeout, a dead node or Ctrl-C."""
+    def wait_until(
+        self,
+        condition: Callable[[], bool],
+        what: str,
+        timeout_s: float,
+        roles: Sequence[str] | None = None,
+    ) -> None:
+        """Wait (polling) until ``condition``; RunError on timeout, a dead node (of ``roles``,
+        default all) or Ctrl-C."""
         deadline = time.monotonic() + timeout_s
         while not condition():
             self.check_interrupt()
-            self.check_alive()
+            self.check_alive(roles)
             if time.monotonic() > deadline:
                 raise RunError(f"{self.spec.case}: timed out after {timeout_s:.0f} s {what}")
             time.sleep(0.02)
@@ -320,7 +338,7 @@ class _Run:
         except RunError as error:
             outcome.error = str(error)
         finally:
-            outcome.warnings += self._stop_all()
+            outcome.warnings += self.warnings + self._stop_all()
             if self.monitor is not None:
                 self.monitor.close()
         bag = spec.run_dir / "bag"
@@ -467,7 +485,40 @@ class _Run:
         self.note(f"the {last} {describe_exit(code)}")
         if code != 0:
             raise RunError(self.died_message(plant))
+        if last == "plant" and spec.mode == "lockstep":
+            self._wait_for_the_last_step()
         self.progress(spec.case, spec.duration_s, spec.duration_s, self._rtf())
+
+    def _wait_for_the_last_step(self) -> None:
+        """Lockstep, the plant gone: wait until the recorder reports the last step's stamp on
+        every recorded topic, before planner and controller are stopped (their messages that
+        the recorder still lacks would go with them; see the module docstring). A warning if
+        it does not come within LAST_STEP_TIMEOUT_S."""
+        from uvms_model.scenario import load_scenario
+
+        assert self.monitor is not None
+        status = self.monitor.status(NODE_NAMES["plant"])
+        steps = status[3].get(diag.STEPS, "") if status is not None else ""
+        if not steps.isdigit():
+            self.warnings.append(f"{self.spec.case}: the plant did not report its steps")
+            return
+        period_ns = round(load_scenario(self.spec.scenario_path).control_period_s * 1e9)
+        last_ns = int(steps) * period_ns
+        topics = self.recorded(sum(PUBLISHES.values(), ()))
+        try:
+            self.wait_until(
+                lambda: (
+                    self.monitor is not None
+                    and self.monitor.recorder_reports("last_stamp", topics, last_ns)
+                ),
+                f"waiting for the recorder to report the last step (t = {last_ns / 1e9:.3f} s)",
+                LAST_STEP_TIMEOUT_S,
+                roles=("recorder", "planner", "controller"),
+            )
+        except RunError as error:
+            self.warnings.append(str(error))
+            return
+        self.note("the recorder has the last step of every topic")
 
     def _rtf(self) -> float | None:
         assert self.monitor is not None

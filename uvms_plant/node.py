@@ -109,7 +109,11 @@ from .simulator import PlantSimulator
 ABORTED_EXIT_CODE = 1
 _NS = 1_000_000_000
 _WATCH_PERIOD_S = 0.05  # wall-time period of the lockstep timeout check [s]
-_FLUSH_TIMEOUT_S = 2.0  # wall time to wait for acknowledgements before exiting
+# Wall time to wait for the subscribers' acknowledgements before exiting [s]: a reader that lost
+# samples (a starved recorder's shared-memory queue overflowed) gets them again only after the
+# writer's next heartbeat, every 3 s in Fast DDS, and what it has not got when the plant leaves is
+# lost (2 s was too short). The wait ends as soon as every reader acknowledged.
+_FLUSH_TIMEOUT_S = 20.0
 # Real time: how long a thread may hold the GIL before the stepping thread gets it back [s]
 # (CPython's default of 5 ms is half a plant step).
 _SWITCH_INTERVAL_S = 5e-4
@@ -386,7 +390,8 @@ class PlantNode(Node):
         super().destroy_node()
 
     def flush(self) -> None:
-        """Wait (2 s of wall time at most) until the subscribers acknowledged every message."""
+        """Wait (_FLUSH_TIMEOUT_S of wall time at most) until the subscribers acknowledged every
+        message."""
         deadline = time.monotonic() + _FLUSH_TIMEOUT_S
         for pub in self.publishers:
             remaining = deadline - time.monotonic()

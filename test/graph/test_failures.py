@@ -3,6 +3,8 @@
 * real time, controller paused (SIGSTOP) mid-run: the plant reports STALE on /diagnostics and
   applies the failsafe (every thruster force zero) until commands come again; the run still
   ends and its bag reads back;
+* lockstep, recorder paused (SIGSTOP) mid-run, or from before the last step until after it: the
+  bag still holds every step of every topic;
 * lockstep, planner or recorder killed mid-run: `uvms run` exits non-zero naming the node with
   its last log lines, and the bag up to that moment reads back (a killed recorder's bag rebuilt
   from its complete chunks, with the run's metadata);
@@ -18,6 +20,7 @@ import contextlib
 import fcntl
 import os
 import signal
+import time
 from pathlib import Path
 
 import numpy as np
@@ -183,6 +186,56 @@ def test_a_recorder_paused_mid_run_still_records_every_step(tmp_path, graph_tool
     every_step = {round(k * 1e7) for k in range(1001)}
     for topic in ("/odometry", "/joint_states", "/planner/ee_reference", "/controller/wrench"):
         assert stamps[topic] >= every_step, (topic, sorted(every_step - stamps[topic])[:5])
+
+
+def test_a_recorder_paused_until_after_the_last_step_still_records_every_step(
+    tmp_path, graph_tools
+):
+    """A recorder starved of CPU at the end of a run (SIGSTOP from t = 2 s of 3 s until 3 s of
+    wall time after the plant reported "finished", longer than the plant's old 2 s wait for
+    acknowledgements) loses part of the last hundred steps on the way (the shared-memory queue
+    overflows) and gets it again only with the writers' next heartbeat: the plant waits for the
+    acknowledgements and the runner for the recorder's last step before stopping planner and
+    controller, so the bag holds every step of every topic (when they left first, every topic
+    lost its steps from about ten after the pause to the end)."""
+    with _graph_run(graph_tools, tmp_path, 3.0) as (run, run_dir, probe):
+        graph_tools.wait_for(lambda: probe.sim_time >= 2.0, 60, "t >= 2 s")
+        recorder = graph_tools.node_pid(run_dir, "recorder")
+        os.kill(recorder, signal.SIGSTOP)
+        try:
+            finished = graph_tools.wait_for(
+                lambda: next(
+                    (
+                        time.monotonic()
+                        for _, name, _, message in probe.statuses
+                        if name == "uvms_plant" and message == "finished"
+                    ),
+                    None,
+                ),
+                60,
+                "the plant to report finished",
+            )
+            graph_tools.wait_for(
+                lambda: time.monotonic() >= finished + 3.0, 10, "3 s after the last step"
+            )
+        finally:
+            os.kill(recorder, signal.SIGCONT)
+        _, stderr = run.communicate(timeout=120)
+    assert run.returncode == 0, stderr
+    with Reader(run_dir / "bag") as reader:
+        stamps = {c.topic: set() for c in reader.connections}
+        for connection, timestamp, _ in reader.messages():
+            stamps[connection.topic].add(timestamp)
+    every_step = {round(k * 1e7) for k in range(301)}  # t_0 .. t_300
+    for topic in (
+        "/odometry",
+        "/plant/thrusters",
+        "/planner/ee_reference",
+        "/controller/wrench",
+        "/controller/internals",
+    ):
+        assert stamps[topic] >= every_step, (topic, sorted(every_step - stamps[topic])[:5])
+    assert "warning" not in stderr, stderr
 
 
 def _alive(pid: int) -> bool:

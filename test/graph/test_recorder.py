@@ -76,6 +76,11 @@ class Publishers:
         )
         return heard and all(p.get_subscription_count() >= 1 for p in self.publishers.values())
 
+    def recorder_value(self, key: str) -> str | None:
+        """The value of ``key`` in the recorder's latest /diagnostics status (after a spin)."""
+        self.executor.spin_once(timeout_sec=0.05)
+        return self.recorder_matched.get(key)
+
     def publish_steps(self, steps: range) -> None:
         for k in steps:
             t = k * 0.01
@@ -152,6 +157,12 @@ def test_a_signal_closes_the_bag_with_every_message_and_the_run_metadata(
         publishers.publish_steps(range(200))
         publishers.publish_steps(range(199, 200))  # a repeat of the last step
         publishers.flush()
+        # the newest stamp received, per topic (the runner waits for the last step on it)
+        graph_tools.wait_for(
+            lambda: publishers.recorder_value("last_stamp /odometry") == str(1_990_000_000),
+            30,
+            "the recorder to report the last stamp of /odometry",
+        )
     finally:
         code, output = finish(recorder, signum)
     assert code == 0, output
