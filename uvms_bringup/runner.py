@@ -31,11 +31,12 @@ recorder has received step 0 from the plant (re-published until the first comman
 planner's answer to it, the controller continues (SIGCONT). A message received proves the path
 from its publisher; a matched subscription does not (DDS matches the two ends separately, and
 under load one end can lag seconds behind). In lockstep the plant cannot take a step without the
-controller, so nothing is published before the recorder hears it (the controller's publishers,
-up for seconds by then, and ``plant/thrusters`` are the only paths not proven by a message; a
-lockstep bag missing part of a step is reported as a warning). In real time the plant's clock
-runs from its start, so the first seconds (until planner and controller hear the plant) are on
-the plant's failsafe and partly unrecorded.
+controller, so nothing is published before the recorder hears it (the controller's publishers
+and ``plant/thrusters`` are the only paths not proven by a message: for them the runner waits
+until the writers report a matched reader, ``command_readers`` and ``thruster_readers`` on
+/diagnostics; a lockstep bag missing part of a step is reported as a warning). In real time the
+plant's clock runs from its start, so the first seconds (until planner and controller hear the
+plant) are on the plant's failsafe and partly unrecorded.
 
 End: the plant exits 0 after reporting "finished" (exit_on_finish) once its subscribers have
 acknowledged every message; in lockstep the runner then waits until the recorder reports the last
@@ -402,7 +403,7 @@ class _Run:
         # The writer's side too: DDS matches each end on its own, and a command sent before the
         # controller's publishers know the recorder is lost for the bag (seen: 3 steps of 301).
         self.wait_until(
-            lambda: _reported_at_least(monitor, "uvms_controller", diag.COMMAND_READERS, 1),
+            lambda: _reported_at_least(monitor, NODE_NAMES["controller"], diag.COMMAND_READERS, 1),
             "waiting for the controller's publishers to match the recorder",
             STARTUP_TIMEOUT_S,
         )
@@ -414,10 +415,16 @@ class _Run:
         if pause:
             self.processes["controller"].send(signal.SIGSTOP)
         self.start("plant")
+        # plant/thrusters, first sent with the first command, on the writer's side too.
+        thrusters = bool(self.recorded((THRUSTERS,)))
         self.wait_until(
             lambda: (
                 monitor.recorder_reports("matched", self.recorded(PUBLISHES["plant"]))
                 and monitor.recorder_reports("received", self.recorded(BEFORE_FIRST_STEP))
+                and (
+                    not thrusters
+                    or _reported_at_least(monitor, NODE_NAMES["plant"], diag.THRUSTER_READERS, 1)
+                )
             ),
             "waiting for the recorder to hear the plant and the planner",
             STARTUP_TIMEOUT_S,

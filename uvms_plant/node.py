@@ -419,6 +419,7 @@ class PlantNode(Node):
             diag.STEPS: self._k,
             diag.MISSED_STEPS: self._missed,
             diag.REJECTED: self._rejected,
+            diag.THRUSTER_READERS: self._thrusters_pub.get_subscription_count(),
         }
         if self._lockstep:
             values["ignored_commands"] = self._stepper.ignored

@@ -53,6 +53,9 @@ INPUT_AGE: Final = "input_age_s"  # wall time since the last input [s]
 # controller: the fewest readers matched by any of its command publishers (the writer's side of
 # the match; the runner waits for the recorder there before the first step)
 COMMAND_READERS: Final = "command_readers"
+# plant: the readers matched by its plant/thrusters publisher (the writer's side; its only topic
+# that no message proves before the first step, so the runner waits for the recorder there too)
+THRUSTER_READERS: Final = "thruster_readers"
 
 
 def diagnostic_array(
