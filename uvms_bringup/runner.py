@@ -43,7 +43,8 @@ acknowledged every message; in lockstep the runner then waits until the recorder
 step's stamp on every recorded topic (``last_stamp``), so that planner and controller are not
 stopped while the recorder still lacks some of their messages: a reliable reader that is behind
 (starved of CPU: a shared-memory queue overflowed) gets what it lost only when the writer's next
-heartbeat (every 3 s in Fast DDS) brings a repair, and a writer that leaves first takes it along
+heartbeat brings a repair (every 100 ms with config/dds/host_only.xml, 3 s by Fast DDS's default),
+and a writer that leaves first takes it along
 (the reader also drops what it holds beyond the gap: a 1 s run of two at a time on 2 busy cores
 kept 42 and 17 of its 101 steps). Then planner and controller get SIGINT, then the recorder
 (which drains its queues and closes the bag); a process still alive

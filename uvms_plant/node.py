@@ -111,8 +111,9 @@ _NS = 1_000_000_000
 _WATCH_PERIOD_S = 0.05  # wall-time period of the lockstep timeout check [s]
 # Wall time to wait for the subscribers' acknowledgements before exiting [s]: a reader that lost
 # samples (a starved recorder's shared-memory queue overflowed) gets them again only after the
-# writer's next heartbeat, every 3 s in Fast DDS, and what it has not got when the plant leaves is
-# lost (2 s was too short). The wait ends as soon as every reader acknowledged.
+# writer's next heartbeat (every 100 ms with config/dds/host_only.xml, 3 s by Fast DDS's default:
+# 2 s was too short), and what it has not got when the plant leaves is lost. The wait ends as
+# soon as every reader acknowledged.
 _FLUSH_TIMEOUT_S = 20.0
 # Real time: how long a thread may hold the GIL before the stepping thread gets it back [s]
 # (CPython's default of 5 ms is half a plant step).

@@ -7,7 +7,13 @@
   memory, and UDPv4 limited to the loopback interface. Discovery (metatraffic) uses unicast on
   127.0.0.1 only, no multicast: the participants of a run find each other through the initial
   peers 127.0.0.1, the ports of the first 32 participant ids of the domain (maxInitialPeersRange;
-  Fast DDS's default of 4 is fewer than a run's runner, four nodes and a test probe). uvms_bringup/isolation.py points
+  Fast DDS's default of 4 is fewer than a run's runner, four nodes and a test probe).
+
+  The default data writer profile sends a reliable writer's periodic heartbeat every 100 ms
+  instead of Fast DDS's 3 s: a reader acknowledges, and asks again for what it lost, only when a
+  heartbeat comes, so a recorder starved of CPU (its shared-memory queue overflowed) got its lost
+  samples seconds late, and the plant's wait for acknowledgements at the end of a run took some
+  3.5 s instead of about 0.8 s (four 1 s runs, two at a time). uvms_bringup/isolation.py points
   FASTRTPS_DEFAULT_PROFILES_FILE at this file for `uvms run` and the tests; `uvms run --network
   external` leaves it out.
 -->
@@ -59,5 +65,13 @@
         </defaultUnicastLocatorList>
       </rtps>
     </participant>
+    <data_writer profile_name="uvms_writer" is_default_profile="true">
+      <times>
+        <heartbeatPeriod>
+          <sec>0</sec>
+          <nanosec>100000000</nanosec>
+        </heartbeatPeriod>
+      </times>
+    </data_writer>
   </profiles>
 </dds>
