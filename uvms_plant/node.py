@@ -115,6 +115,7 @@ _WATCH_PERIOD_S = 0.05  # wall-time period of the lockstep timeout check [s]
 # 2 s was too short), and what it has not got when the plant leaves is lost. The wait ends as
 # soon as every reader acknowledged.
 _FLUSH_TIMEOUT_S = 20.0
+_FLUSH_SLICE_S = 0.1
 # Real time: how long a thread may hold the GIL before the stepping thread gets it back [s]
 # (CPython's default of 5 ms is half a plant step).
 _SWITCH_INTERVAL_S = 5e-4
@@ -392,11 +393,13 @@ class PlantNode(Node):
 
     def flush(self) -> None:
         """Wait (_FLUSH_TIMEOUT_S of wall time at most) until the subscribers acknowledged every
-        message."""
+        message; in slices of _FLUSH_SLICE_S, so that SIGINT (the context shut down) ends it."""
         deadline = time.monotonic() + _FLUSH_TIMEOUT_S
         for pub in self.publishers:
-            remaining = deadline - time.monotonic()
-            if remaining <= 0 or not pub.wait_for_all_acked(Duration(seconds=remaining)):
+            while self.context.ok() and time.monotonic() < deadline:
+                if pub.wait_for_all_acked(Duration(seconds=_FLUSH_SLICE_S)):
+                    break
+            else:
                 return
 
     # --- diagnostics -----------------------------------------------------------------------------
