@@ -33,14 +33,23 @@ recorder has received step 0 from the plant (re-published until the first comman
 planner's answer to it, the controller continues (SIGCONT). A message received proves the path
 from its publisher; a matched subscription does not (DDS matches the two ends separately, and
 under load one end can lag seconds behind). In lockstep the plant cannot take a step without the
-controller, so nothing is published before the recorder hears it (the controller's publishers,
-up for seconds by then, and ``plant/thrusters`` are the only paths not proven by a message; a
-lockstep bag missing part of a step is reported as a warning). In real time the plant's clock
-runs from its start, so the first seconds (until planner and controller hear the plant) are on
-the plant's failsafe and partly unrecorded.
+controller, so nothing is published before the recorder hears it (the controller's publishers
+and ``plant/thrusters`` are the only paths not proven by a message: for them the runner waits
+until the writers report a matched reader, ``command_readers`` and ``thruster_readers`` on
+/diagnostics; a lockstep bag missing part of a step is reported as a warning). In real time the
+plant's clock runs from its start, so the first seconds (until planner and controller hear the
+plant) are on the plant's failsafe and partly unrecorded.
 
-End: the plant exits 0 after reporting "finished" (exit_on_finish); then planner and controller
-get SIGINT, then the recorder (which drains its queues and closes the bag); a process still alive
+End: the plant exits 0 after reporting "finished" (exit_on_finish) once its subscribers have
+acknowledged every message; in lockstep the runner then waits until the recorder reports the last
+step's stamp on every recorded topic (``last_stamp``), so that planner and controller are not
+stopped while the recorder still lacks some of their messages: a reliable reader that is behind
+(starved of CPU: a shared-memory queue overflowed) gets what it lost only when the writer's next
+heartbeat brings a repair (every 100 ms with config/dds/host_only.xml, 3 s by Fast DDS's default),
+and a writer that leaves first takes it along
+(the reader also drops what it holds beyond the gap: a 1 s run of two at a time on 2 busy cores
+kept 42 and 17 of its 101 steps). Then planner and controller get SIGINT, then the recorder
+(which drains its queues and closes the bag); a process still alive
 after the grace period gets SIGTERM, then SIGKILL. A node that exits earlier, a plant that
 aborts, a timeout or Ctrl-C stops everything the same way, and the run fails with the node's name
 and its last log lines; the bag stays readable (a killed recorder's bag is rebuilt from its
@@ -117,6 +126,9 @@ BEFORE_FIRST_STEP: Final = frozenset(
 )
 
 STARTUP_TIMEOUT_S: Final = 60.0  # each start-up stage [s of wall time]
+# Lockstep, after the plant's exit: how long to wait for the recorder to report the last step of
+# every topic before stopping planner and controller anyway (a warning) [s of wall time].
+LAST_STEP_TIMEOUT_S: Final = 30.0
 EXIT_FAILED: Final = 1
 EXIT_INTERRUPTED: Final = 130
 # What the runner takes as a request to stop its runs (in order): Ctrl-C, kill, a closed terminal.
@@ -225,6 +237,7 @@ class _Run:
         self.monitor: GraphMonitor | None = None
         self.parameters: dict[str, dict[str, Any]] = {}
         self._reads: dict[str, ParameterRead] = {}
+        self.warnings: list[str] = []
         self.started_wall = time.monotonic()
         self._runner_log = self.logs / "runner.log"
         self._log_failure: str | None = None  # the first failed write of runner.log
@@ -279,12 +292,19 @@ class _Run:
             f"({process.log_path}):\n{lines}"
         )
 
-    def wait_until(self, condition: Callable[[], bool], what: str, timeout_s: float) -> None:
-        """Wait (polling) until ``condition``; RunError on timeout, a dead node or Ctrl-C."""
+    def wait_until(
+        self,
+        condition: Callable[[], bool],
+        what: str,
+        timeout_s: float,
+        roles: Sequence[str] | None = None,
+    ) -> None:
+        """Wait (polling) until ``condition``; RunError on timeout, a dead node (of ``roles``,
+        default all) or Ctrl-C."""
         deadline = time.monotonic() + timeout_s
         while not condition():
             self.check_interrupt()
-            self.check_alive()
+            self.check_alive(roles)
             if time.monotonic() > deadline:
                 raise RunError(f"{self.spec.case}: timed out after {timeout_s:.0f} s {what}")
             time.sleep(0.02)
@@ -347,7 +367,7 @@ class _Run:
         except OSError as error:  # one of the runner's own files (a full disk, a lost folder)
             outcome.error = f"{spec.case}: {_os_problem(error)}"
         finally:
-            outcome.warnings += self._stop_all()
+            outcome.warnings += self.warnings + self._stop_all()
             if self.monitor is not None:
                 self.monitor.close()
         outcome.error = outcome.error or self._log_failure
@@ -426,7 +446,7 @@ class _Run:
         # The writer's side too: DDS matches each end on its own, and a command sent before the
         # controller's publishers know the recorder is lost for the bag (seen: 3 steps of 301).
         self.wait_until(
-            lambda: _reported_at_least(monitor, "uvms_controller", diag.COMMAND_READERS, 1),
+            lambda: _reported_at_least(monitor, NODE_NAMES["controller"], diag.COMMAND_READERS, 1),
             "waiting for the controller's publishers to match the recorder",
             STARTUP_TIMEOUT_S,
         )
@@ -438,10 +458,16 @@ class _Run:
         if pause:
             self.processes["controller"].send(signal.SIGSTOP)
         self.start("plant")
+        # plant/thrusters, first sent with the first command, on the writer's side too.
+        thrusters = bool(self.recorded((THRUSTERS,)))
         self.wait_until(
             lambda: (
                 monitor.recorder_reports("matched", self.recorded(PUBLISHES["plant"]))
                 and monitor.recorder_reports("received", self.recorded(BEFORE_FIRST_STEP))
+                and (
+                    not thrusters
+                    or _reported_at_least(monitor, NODE_NAMES["plant"], diag.THRUSTER_READERS, 1)
+                )
             ),
             "waiting for the recorder to hear the plant and the planner",
             STARTUP_TIMEOUT_S,
@@ -509,7 +535,40 @@ class _Run:
         self.note(f"the {last} {describe_exit(code)}")
         if code != 0:
             raise RunError(self.died_message(plant))
+        if last == "plant" and spec.mode == "lockstep":
+            self._wait_for_the_last_step()
         self.progress(spec.case, spec.duration_s, spec.duration_s, self._rtf())
+
+    def _wait_for_the_last_step(self) -> None:
+        """Lockstep, the plant gone: wait until the recorder reports the last step's stamp on
+        every recorded topic, before planner and controller are stopped (their messages that
+        the recorder still lacks would go with them; see the module docstring). A warning if
+        it does not come within LAST_STEP_TIMEOUT_S."""
+        from uvms_model.scenario import load_scenario
+
+        assert self.monitor is not None
+        status = self.monitor.status(NODE_NAMES["plant"])
+        steps = status[3].get(diag.STEPS, "") if status is not None else ""
+        if not steps.isdigit():
+            self.warnings.append(f"{self.spec.case}: the plant did not report its steps")
+            return
+        period_ns = round(load_scenario(self.spec.scenario_path).control_period_s * 1e9)
+        last_ns = int(steps) * period_ns
+        topics = self.recorded(sum(PUBLISHES.values(), ()))
+        try:
+            self.wait_until(
+                lambda: (
+                    self.monitor is not None
+                    and self.monitor.recorder_reports("last_stamp", topics, last_ns)
+                ),
+                f"waiting for the recorder to report the last step (t = {last_ns / 1e9:.3f} s)",
+                LAST_STEP_TIMEOUT_S,
+                roles=("recorder", "planner", "controller"),
+            )
+        except RunError as error:
+            self.warnings.append(str(error))
+            return
+        self.note("the recorder has the last step of every topic")
 
     def _rtf(self) -> float | None:
         assert self.monitor is not None

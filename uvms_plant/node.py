@@ -109,7 +109,13 @@ from .simulator import PlantSimulator
 ABORTED_EXIT_CODE = 1
 _NS = 1_000_000_000
 _WATCH_PERIOD_S = 0.05  # wall-time period of the lockstep timeout check [s]
-_FLUSH_TIMEOUT_S = 2.0  # wall time to wait for acknowledgements before exiting
+# Wall time to wait for the subscribers' acknowledgements before exiting [s]: a reader that lost
+# samples (a starved recorder's shared-memory queue overflowed) gets them again only after the
+# writer's next heartbeat (every 100 ms with config/dds/host_only.xml, 3 s by Fast DDS's default:
+# 2 s was too short), and what it has not got when the plant leaves is lost. The wait ends as
+# soon as every reader acknowledged.
+_FLUSH_TIMEOUT_S = 20.0
+_FLUSH_SLICE_S = 0.1
 # Real time: how long a thread may hold the GIL before the stepping thread gets it back [s]
 # (CPython's default of 5 ms is half a plant step).
 _SWITCH_INTERVAL_S = 5e-4
@@ -386,11 +392,14 @@ class PlantNode(Node):
         super().destroy_node()
 
     def flush(self) -> None:
-        """Wait (2 s of wall time at most) until the subscribers acknowledged every message."""
+        """Wait (_FLUSH_TIMEOUT_S of wall time at most) until the subscribers acknowledged every
+        message; in slices of _FLUSH_SLICE_S, so that SIGINT (the context shut down) ends it."""
         deadline = time.monotonic() + _FLUSH_TIMEOUT_S
         for pub in self.publishers:
-            remaining = deadline - time.monotonic()
-            if remaining <= 0 or not pub.wait_for_all_acked(Duration(seconds=remaining)):
+            while self.context.ok() and time.monotonic() < deadline:
+                if pub.wait_for_all_acked(Duration(seconds=_FLUSH_SLICE_S)):
+                    break
+            else:
                 return
 
     # --- diagnostics -----------------------------------------------------------------------------
@@ -414,6 +423,7 @@ class PlantNode(Node):
             diag.STEPS: self._k,
             diag.MISSED_STEPS: self._missed,
             diag.REJECTED: self._rejected,
+            diag.THRUSTER_READERS: self._thrusters_pub.get_subscription_count(),
         }
         if self._lockstep:
             values["ignored_commands"] = self._stepper.ignored
