@@ -19,7 +19,9 @@ The EE pose is the true one and the vehicle and arm state the measured one, as i
 loop (uvms_analysis.metrics says why); time axes start at the run's first step.
 
 A step enters the record when its state, EE reference and both commands are all in the bag; the
-steps left out are counted in the extras (``incomplete_steps``, per topic in ``missing``). Where a
+steps left out are counted in the extras (``incomplete_steps``, per topic in ``missing``; in
+lockstep also the steps the plant reported on /diagnostics whose state the bag lacks entirely: a
+recorder that lost the tail of every topic). Where a
 topic holds two different messages with one stamp, the first recorded is used and the other
 counted (``conflicts``). A recorded message that breaks the contract is left out and counted
 (uvms_analysis.contract). A bag lacking one of the topics every step needs (STEP_TOPICS, named in
@@ -238,6 +240,12 @@ def _read_run(
     else:
         dt = float(np.median(np.diff(record.t))) if len(steps) > 1 else 0.0
     parameters = parameters_of_bag(custom)
+    run_steps = _reported_count(statuses, (RUN_STEPS_KEY,))
+    incomplete = len(state_stamps) - len(steps)
+    if run_steps and parameters.get("uvms_plant", {}).get("mode", "lockstep") == "lockstep":
+        # The states at t_0 .. t_K of the K steps the plant reported: a step whose state
+        # (odometry or joint_states) is not in the bag at all is incomplete too.
+        incomplete += max(0, run_steps + 1 - len(state_stamps))
     extras: dict[str, Any] = {
         "scenario": scenario,
         "scenario_name": scenario.name if scenario is not None else custom.get(SCENARIO_NAME_KEY),
@@ -249,13 +257,13 @@ def _read_run(
         "stamps_ns": stamps,
         "topic_counts": {topic: len(items) for topic, items in messages.by_topic.items()},
         "missing": {topic: count for topic, count in missing.items() if count},
-        "incomplete_steps": len(state_stamps) - len(steps),
+        "incomplete_steps": incomplete,
         "conflicts": {topic: count for topic, count in conflicts.items() if count},
         "ee_pose_source": _ee_pose_source(from_kinematics, len(steps)),
         "ee_pose_from_kinematics": from_kinematics,
         "diagnostics": statuses,
         "reported_missed_steps": _reported_missed_steps(statuses),
-        "run_steps": _reported_count(statuses, (RUN_STEPS_KEY,)),
+        "run_steps": run_steps,
         "description": description,
         "contract": contract,
         "warnings": warnings,

@@ -312,6 +312,19 @@ def test_a_step_without_its_commands_is_left_out_and_counted(tmp_path, scenario,
     assert extras["missing"] == {"controller/wrench": 1}
 
 
+@pytest.mark.parametrize("lost", [0, 5])
+def test_steps_the_plant_reported_but_the_bag_lacks_entirely_are_counted(
+    tmp_path, scenario, run, lost
+):
+    """A recorder that lost a tail of every topic (state included) still shows it: the plant's
+    run_steps (states t_0 .. t_K) against the states in the bag."""
+    reported = ("uvms_plant", "run_steps", str(STEPS - 1 + lost))
+    bag = write_bag(tmp_path / "bag", scenario, run, diagnostics_values=[reported])
+    record, extras = read_run(bag)
+    assert record.t.size == STEPS
+    assert extras["incomplete_steps"] == lost
+
+
 def test_a_folder_that_is_not_a_bag_is_a_clear_error(tmp_path):
     with pytest.raises(BagError, match=r"no metadata\.yaml"):
         read_run(tmp_path)
