@@ -12,7 +12,9 @@ the same commands.
 Watchdog (wall clock): when no valid wrench came for ``wrench_timeout_s`` (the controller stopped,
 the link dropped), the neutral command (0 N / 1500 us) goes out every ``wrench_timeout_s`` until
 wrenches come again, and /diagnostics reports STALE. A wrench that breaks the contract (frame,
-NaN) is refused, counted and reported (WARN); nothing is published for it.
+NaN), or whose stamp is more than ``wrench_timeout_s`` old or ahead on the node's clock (a late,
+replayed or forged command), is refused, counted and reported (WARN); nothing is published for
+it.
 """
 
 from __future__ import annotations
@@ -24,7 +26,12 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from msg_defs.convert import MessageError, array_to_msg, wrench_command_from_msg
+from msg_defs.convert import (
+    MessageError,
+    array_to_msg,
+    stamp_to_nanoseconds,
+    wrench_command_from_msg,
+)
 from msg_defs.topics import DIAGNOSTICS, THRUSTER_COMMAND, WRENCH_COMMAND
 from uvms_model.config_reader import choice, positive, text
 from uvms_ros import diagnostics as diag
@@ -101,6 +108,7 @@ class AllocatorNode(Node):
     def _on_wrench(self, msg: Any) -> None:
         try:
             tau_v = wrench_command_from_msg(msg, self._frames)
+            self._check_age(stamp_to_nanoseconds(msg.header.stamp))
         except MessageError as error:
             self._rejected += 1
             self._health.event(diag.Level.WARN, f"rejected: {error}")
@@ -111,6 +119,15 @@ class AllocatorNode(Node):
         if self._stale or self._allocated == 1:
             self._stale = False
             self._health.set_condition(diag.Level.OK, "allocating")
+
+    def _check_age(self, stamp_ns: int) -> None:
+        """A wrench stamped more than wrench_timeout_s before or after now is not applied."""
+        age_s = (self.get_clock().now().nanoseconds - stamp_ns) / 1e9
+        limit = self._params["wrench_timeout_s"]
+        if abs(age_s) > limit:
+            where = "old" if age_s > 0 else "ahead of the clock"
+            problem = f"{abs(age_s):.3f} s {where} (> {limit} s)"
+            raise MessageError(WRENCH_COMMAND.name, "header.stamp", problem)
 
     def _watchdog(self) -> None:
         if time.monotonic() - self._last_wrench < self._params["wrench_timeout_s"]:

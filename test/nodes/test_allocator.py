@@ -9,7 +9,7 @@ import numpy as np
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from msg_defs.convert import WireFrames, array_from_msg, tau_to_messages
+from msg_defs.convert import WireFrames, array_from_msg, nanoseconds_to_stamp, tau_to_messages
 from msg_defs.topics import THRUSTER_COMMAND, WRENCH_COMMAND
 from uvms_controller.allocator import AllocatorNode
 from uvms_model.scenario import load_scenario, scenario_path
@@ -28,14 +28,15 @@ class WrenchSource(Node):
 
     def __init__(self, **kwargs: Any):
         super().__init__("test_wrench_source", **kwargs)
-        self.on, self.frames = True, ENU
+        self.on, self.frames, self.stamp_offset_ns = True, ENU, 0
         self._pub = publisher(self, WRENCH_COMMAND)
         self.create_timer(0.02, self._send)
 
     def _send(self) -> None:
         if self.on:
             tau = np.r_[TAU_V, np.zeros(SCENARIO.description.n_joints)]
-            stamp = self.get_clock().now().to_msg()
+            now = self.get_clock().now().nanoseconds + self.stamp_offset_ns
+            stamp = nanoseconds_to_stamp(now)
             wrench, _ = tau_to_messages(tau, SCENARIO.description.arm_joints, stamp, self.frames)
             self._pub.publish(wrench)
 
@@ -71,15 +72,18 @@ def test_the_allocator_turns_wrenches_into_pwm_and_falls_back_to_neutral(ros: An
         "STALE on /diagnostics",
     )
 
-    source.frames = WireFrames("ned", "map_ned", "base_link_fsd")  # not the allocator's frame
-    source.on = True
-    ros.spin_until(
-        lambda: any(
-            int(diag.status_values(s).get(diag.REJECTED, "0")) > 0
-            for s in listener.statuses.get("uvms_allocator", [])
-        ),
-        10.0,
-        "the refused wrenches",
-    )
-    ros.spin_for(0.3)
-    assert np.all(received[-1] == 1500.0), "a refused wrench was allocated"
+    refused = 0
+    # not the allocator's frame; then a late (or replayed) and a forged far-ahead stamp
+    for frames, offset_s in ((WireFrames("ned", "map_ned", "base_link_fsd"), 0.0), (ENU, -5.0),
+                             (ENU, 1000.0)):  # fmt: skip
+        source.frames, source.stamp_offset_ns = frames, round(offset_s * 1e9)
+        source.on = True
+        ros.spin_until(lambda n=refused: _rejected(listener) > n, 10.0, "the refused wrenches")
+        ros.spin_for(0.3)
+        assert np.all(received[-1] == 1500.0), f"a refused wrench was allocated ({offset_s} s)"
+        refused = _rejected(listener)
+
+
+def _rejected(listener: Any) -> int:
+    statuses = listener.statuses.get("uvms_allocator", [])
+    return max((int(diag.status_values(s).get(diag.REJECTED, "0")) for s in statuses), default=0)
