@@ -103,7 +103,7 @@ from .lockstep import (
 )
 from .pacing import Pacer
 from .parameters import NODE_NAME, PARAMETERS
-from .realtime import RealtimeStepper
+from .realtime import Endpoint, RealtimeStepper, graph_hears
 from .simulator import PlantSimulator
 
 ABORTED_EXIT_CODE = 1
@@ -113,6 +113,7 @@ _FLUSH_TIMEOUT_S = 2.0  # wall time to wait for acknowledgements before exiting
 # Real time: how long a thread may hold the GIL before the stepping thread gets it back [s]
 # (CPython's default of 5 ms is half a plant step).
 _SWITCH_INTERVAL_S = 5e-4
+_HELD = "clock held at 0 until the graph hears the plant"
 
 
 class PlantNode(Node):
@@ -156,8 +157,10 @@ class PlantNode(Node):
         self._disturbance_pub = publisher(self, DISTURBANCE)
         self._thrusters_pub = publisher(self, THRUSTERS)
         self._diagnostics_pub = publisher(self, DIAGNOSTICS)
-        subscription(self, WRENCH_COMMAND, self._on_wrench, flood_proof=True)
-        subscription(self, JOINT_EFFORT_COMMAND, self._on_joint_effort, flood_proof=True)
+        self._command_subs = (
+            subscription(self, WRENCH_COMMAND, self._on_wrench, flood_proof=True),
+            subscription(self, JOINT_EFFORT_COMMAND, self._on_joint_effort, flood_proof=True),
+        )
         self._health = diag.Health(
             self.get_name(), self._diagnostics_pub.publish, self._stamp, self._values
         )
@@ -174,12 +177,20 @@ class PlantNode(Node):
                 "waiting for the first commands"
             )
         else:
-            self._realtime = RealtimeStepper(self._sim, self._dt, steps_total, p, limits)
+            held = p["start_when_heard"]
+            self._realtime = RealtimeStepper(
+                self._sim, self._dt, steps_total, p, limits, held=held
+            )
             self._matcher = StampMatcher(2)
             # The plant steps in its own thread on absolute deadlines (uvms_plant.pacing): an
             # executor timer fires late whenever a callback runs, and every delay shifts it.
             self._pacer = Pacer(scenario.plant_step_s, self._tick_realtime)
             self._health.set_condition(diag.Level.STALE, "no commands yet: failsafe")
+            if held:
+                self._health.set_condition(diag.Level.OK, _HELD)
+                self._hold_timer = self.create_timer(
+                    _WATCH_PERIOD_S, self._watch_start, clock=steady
+                )
             # The stepping thread hands every report to the executor thread through these.
             self._pacing_error: str | None = None
             self._ended_signal = self.create_guard_condition(self._end_realtime)
@@ -329,12 +340,58 @@ class PlantNode(Node):
         else:
             self._health.set_condition(diag.Level.OK, "running")
 
+    def _graph_lacks(self) -> str | None:
+        """What the graph lacks before the clock may start (uvms_plant.realtime.graph_hears)."""
+        answering = {
+            _full_name(info)
+            for topic in (WRENCH_COMMAND, JOINT_EFFORT_COMMAND)
+            for info in self.get_publishers_info_by_topic(topic.name)
+        }
+        state = [
+            Endpoint(
+                topic.name,
+                pub.get_subscription_count(),
+                [_full_name(info) for info in self.get_subscriptions_info_by_topic(topic.name)],
+            )
+            for topic, pub in (
+                (CLOCK, self._clock_pub),
+                (ODOMETRY, self._odometry_pub),
+                (JOINT_STATES, self._joints_pub),
+            )
+        ]
+        matched = [sub.get_publisher_count() for sub in self._command_subs]
+        return graph_hears(matched, answering, state)
+
+    def _watch_start(self) -> None:
+        """Executor thread, while the clock is held: start it once the graph hears the plant,
+        or after ``startup_timeout_s`` without (a warning names what it lacked)."""
+        lacking = self._graph_lacks()
+        waited = time.monotonic() - self._run_start
+        timeout = self._params["startup_timeout_s"]
+        if lacking is not None and not 0 < timeout < waited:
+            return
+        self._hold_timer.cancel()
+        self._realtime.release()
+        self._run_start = time.monotonic()
+        if lacking is None:
+            self.get_logger().info(f"clock started: the graph heard the plant in {waited:.2f} s")
+        else:
+            message = f"clock started after {waited:.2f} s without the graph: {lacking}"
+            self.get_logger().warning(message)
+            self._health.event(diag.Level.WARN, message)
+        self._report_stale()
+
     def _tick_realtime(self) -> bool:
         """One plant tick (pacer thread, uvms_plant.realtime): at a control instant publish the
         state of t_k, then integrate one plant step. Returns False at the end of the run (or at
         a divergence), after asking the executor to end it (a guard condition)."""
         rt = self._realtime
         instant = rt.instant()
+        if instant.held:
+            if instant.control:
+                self._publish_state(0, rt.tau_q_applied)
+                self._publish_ground_truth(self._state_msgs[1].header.stamp)
+            return True
         if not instant.control:
             self._clock_pub.publish(clock_msg(nanoseconds_to_stamp(instant.t_ns)))
         else:
@@ -432,6 +489,11 @@ class PlantNode(Node):
         if self._last_rejection:
             values[diag.LAST_REJECTION] = self._last_rejection
         return values
+
+
+def _full_name(info: Any) -> str:
+    """The fully qualified node name of a graph endpoint (rclpy TopicEndpointInfo)."""
+    return f"{info.node_namespace.rstrip('/')}/{info.node_name}"
 
 
 def main(args: list[str] | None = None) -> None:

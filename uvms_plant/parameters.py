@@ -32,8 +32,17 @@ PARAMETERS: Final = {
     ),
     "startup_timeout_s": non_negative(
         "lockstep: wall time to wait for the first commands while re-publishing the initial "
-        "state; 0 waits forever",
+        "state; realtime: to hold the clock at 0 for the graph (start_when_heard), then it "
+        "starts anyway with a warning; 0 waits forever",
         "s",
+    ),
+    "start_when_heard": flag(
+        "realtime: hold the clock at 0 (/clock 0 and the initial state every control period, "
+        "nothing integrated) until the graph hears the plant: both command subscriptions "
+        "matched with a publisher, and /clock, odometry, joint_states matched with every "
+        "subscription the graph lists, the command publishers' among them; false starts the "
+        "clock at once",
+        read_only=True,
     ),
     "republish_period_s": positive(
         "lockstep: wall-time period of the initial-state re-publication before the first command",

@@ -16,6 +16,14 @@ now by more than ``future_stamp_tolerance_s``, older than the pair held, or alre
 ``command_timeout_s`` (uvms_ros.inputs). A state that diverges (uvms_plant.divergence) is
 reported by :meth:`integrate` before anything publishes it.
 
+Start-up (``start_when_heard``): the stepper may begin *held*: the plant's clock stays at 0 and
+every ``dt / h`` ticks is a control instant of step 0 (the node re-publishes /clock 0 and the
+initial state), nothing is integrated and nothing counts as failsafe, until :meth:`release`
+starts the clock at 0 (the node releases it once :func:`graph_hears` holds, or after its
+start-up timeout). The planner and controller step on timers of that clock (use_sim_time), so
+a clock held at 0 keeps them idle; it starts when the graph can hear it, and from then on it is
+the wall clock's, as before.
+
 ``settings`` holds ``command_timeout_s`` and ``future_stamp_tolerance_s`` [s], read at each use
 (live parameters). No ROS and no threads here: the node shell calls :meth:`offer` from its
 executor thread and :meth:`instant` / :meth:`integrate` from the stepping thread (a command is
@@ -24,6 +32,7 @@ one Sample object, replaced whole).
 
 from __future__ import annotations
 
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,6 +55,39 @@ class Instant:
     k: int
     control: bool
     last: bool  # the end of the run: publish step k, then stop
+    held: bool = False  # the clock is held at 0: publish (if control), integrate nothing
+
+
+@dataclass(frozen=True)
+class Endpoint:
+    """One of the plant's state publishers as the graph sees it: the subscriptions it matched,
+    and the nodes (fully qualified names) the graph lists as subscribing to its topic."""
+
+    topic: str
+    matched: int
+    subscribers: Collection[str]
+
+
+def graph_hears(
+    command_publishers: Sequence[int], answering: Collection[str], state: Sequence[Endpoint]
+) -> str | None:
+    """What the graph still lacks before the plant's clock may start; None: nothing.
+
+    command_publishers: the publishers matched by each command subscription (each needs one);
+    answering: the nodes publishing the commands (the controller); state: /clock, odometry and
+    joint_states, each matched with every subscription the graph lists for it (so the planner's
+    and the recorder's too, once discovered), those of the answering nodes among them.
+    """
+    if not answering or min(command_publishers, default=0) < 1:
+        return "no command publisher matched"
+    for endpoint in state:
+        missing = sorted(set(answering) - set(endpoint.subscribers))
+        if missing:
+            return f"{', '.join(missing)} not subscribed to {endpoint.topic}"
+        if endpoint.matched < len(endpoint.subscribers):
+            listed = len(endpoint.subscribers)
+            return f"{endpoint.topic}: {endpoint.matched} of {listed} subscriptions matched"
+    return None
 
 
 @dataclass(frozen=True)
@@ -66,8 +108,11 @@ class RealtimeStepper:
         steps_total: int,
         settings: Settings,
         limits: DivergenceLimits,
+        held: bool = False,
     ):
         self.sim = sim
+        self.held = held  # the clock is held at 0 until release()
+        self.held_ticks = 0
         self.plant_step_ns = round(sim.plant_step_s * _NS)
         self.per_control = round(dt_s * _NS / self.plant_step_ns)
         self.steps_total = steps_total
@@ -106,8 +151,17 @@ class RealtimeStepper:
             return False
         return self.commands.offer(tau, stamp_ns, now)
 
+    def release(self) -> None:
+        """Start the plant's clock (at 0: the next tick is control step 0)."""
+        self.held = False
+
     def instant(self) -> Instant:
-        """What the tick at the plant's clock is (call it first in each tick)."""
+        """What the tick at the plant's clock is (call it first in each tick; while held, a
+        tick of step 0 that integrates nothing: do not call :meth:`integrate`)."""
+        if self.held:
+            control = self.held_ticks % self.per_control == 0
+            self.held_ticks += 1
+            return Instant(0, 0, control, False, held=True)
         control = self.substeps % self.per_control == 0
         if control:
             self.k = self.substeps // self.per_control

@@ -11,8 +11,12 @@ A sample is refused, counted under its reason, and never adopted when
 * its stamp is ahead of now by more than ``future_tolerance_ns`` (a clock that is wrong, or a
   forged message: adopting it would make every true sample look old);
 * its stamp is older than the sample held (out of order: a late state is worth nothing).
-An input is *fresh* while now − stamp <= its ``timeout_ns``; the node's step needs every input
-fresh, else it puts out the failsafe. No ROS here: the node shell feeds values and its clock.
+Before its clock runs (a node on sim time that has heard no /clock past 0 reads 0) every stamp
+looks ahead of it: that is the start-up, not a forged stamp, so a node takes no input, counts
+none and steps not, while :func:`clock_started` is false (the far-ahead refusal holds once the
+clock runs). An input is *fresh* while now − stamp <= its ``timeout_ns``; the node's step needs
+every input fresh, else it puts out the failsafe. No ROS here: the node shell feeds values and
+its clock.
 """
 
 from __future__ import annotations
@@ -89,6 +93,12 @@ class LatestInput(Generic[T]):
     def refused_total(self) -> int:
         """Every refused sample, whatever the reason."""
         return sum(self.refused.values())
+
+
+def clock_started(now_ns: int) -> bool:
+    """Whether the node's clock runs: on sim time it reads 0 until /clock passes 0 (a wall
+    clock never reads 0)."""
+    return now_ns > 0
 
 
 def stale_inputs(inputs: Iterable[LatestInput], now_ns: int) -> list[str]:

@@ -8,7 +8,9 @@ uvms_plant:
     mode: lockstep             # lockstep | realtime (read-only)
     duration_s: 0.0            # simulated run length [s]; 0: the scenario's duration_s (read-only)
     step_timeout_s: 5.0        # lockstep: wall time to wait for a step's commands, then the failsafe
-    startup_timeout_s: 60.0    # lockstep: wall time to wait for the first commands; 0: forever
+    startup_timeout_s: 60.0    # wall time to wait for the first commands (lockstep) or for the
+                               # graph (real time, start_when_heard); 0: forever
+    start_when_heard: true     # real time: /clock held at 0 until the graph hears the plant
     republish_period_s: 0.2    # lockstep: re-publication period of the initial state (read-only)
     max_missed_steps: 10       # lockstep: stop the run (ERROR, exit 1) after this many; 0: never
     command_timeout_s: 0.25    # real time: a command stamped longer ago is never applied (failsafe)

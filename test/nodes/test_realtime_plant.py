@@ -1,24 +1,34 @@
 """The real-time plant's stepping thread: it ends the run through the executor, and a failure
-inside a tick aborts the run (exit code 1, ERROR on /diagnostics) instead of hanging it."""
+inside a tick aborts the run (exit code 1, ERROR on /diagnostics) instead of hanging it. Its
+start-up: the clock held at 0 until the graph hears the plant (or the start-up timeout), so that
+a loop of planner and controller on that clock is controlled from its first control period."""
 
 from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 from rclpy.parameter import Parameter
 
+from uvms_controller.node import ControllerNode
+from uvms_planner.node import PlannerNode
 from uvms_plant.node import ABORTED_EXIT_CODE, PlantNode
 from uvms_ros import diagnostics as diag
+from uvms_ros.matching import stamp_key
+
+REALTIME = [Parameter("mode", value="realtime"), Parameter("realtime_priority", value=0)]
 
 
-def _plant(ros: Any, duration_s: float) -> PlantNode:
+def _plant(ros: Any, duration_s: float, *overrides: Parameter) -> PlantNode:
+    """A real-time plant; unless overridden its clock starts at once (no graph to wait for)."""
     return ros.add(
         PlantNode(
             context=ros.context,
             parameter_overrides=[
-                Parameter("mode", value="realtime"),
+                *REALTIME,
                 Parameter("duration_s", value=duration_s),
-                Parameter("realtime_priority", value=0),
+                Parameter("start_when_heard", value=False),
+                *overrides,
             ],
         )
     )
@@ -26,7 +36,13 @@ def _plant(ros: Any, duration_s: float) -> PlantNode:
 
 def test_a_realtime_run_finishes_on_the_executor_with_exit_code_0(ros: Any) -> None:
     listener = ros.listen("odometry")
-    plant = _plant(ros, duration_s=0.3)
+    # held for 0.5 s (nobody answers): the listener hears t_0 however late it matched the plant
+    plant = _plant(
+        ros,
+        0.3,
+        Parameter("start_when_heard", value=True),
+        Parameter("startup_timeout_s", value=0.5),
+    )
 
     ros.spin_until(plant.done.done, 10.0, "the run to end")
 
@@ -63,3 +79,58 @@ def test_an_error_inside_a_tick_aborts_the_run_naming_it(ros: Any) -> None:
     status = listener.last_status("uvms_plant")
     assert "real-time stepping failed" in status.message and "state not finite" in status.message
     assert not plant._pacing.is_alive()
+
+
+def test_a_plant_nobody_hears_holds_its_clock_at_0_until_the_start_up_timeout(ros: Any) -> None:
+    listener = ros.listen("odometry")
+    plant = _plant(
+        ros,
+        0.3,
+        Parameter("start_when_heard", value=True),
+        Parameter("startup_timeout_s", value=0.5),
+    )
+
+    ros.spin_until(plant.done.done, 20.0, "the run to end")
+
+    assert plant.done.result() == 0
+    ros.spin_until(lambda: 300_000_000 in listener.by_stamp("odometry"), 5.0, "the last state")
+    stamps = [stamp_key(msg.header.stamp) for msg in listener.messages["odometry"]]
+    held = stamps[: stamps.index(next(t for t in stamps if t > 0))]
+    assert len(held) >= 5 and set(held) == {0}  # step 0 every control period while held
+
+    def warned(status: Any) -> bool:
+        return "clock started after" in status.message and "no command publisher" in status.message
+
+    ros.spin_until(lambda: listener.has_status("uvms_plant", warned), 5.0, "the warning")
+
+
+def test_a_realtime_loop_on_the_plants_clock_is_controlled_from_its_first_periods(
+    ros: Any,
+) -> None:
+    """Plant, planner and controller (use_sim_time): the clock starts once they hear each other,
+    the first command acts within a few control periods, and no input was refused as ahead of a
+    clock that had not started."""
+    listener = ros.listen("plant/thrusters")
+    on_sim_time = [*REALTIME, Parameter("use_sim_time", value=True)]
+    ros.add(PlannerNode(context=ros.context, parameter_overrides=on_sim_time))
+    controller = ros.add(
+        ControllerNode(
+            context=ros.context,
+            parameter_overrides=[*on_sim_time, Parameter("auto_arm", value=True)],
+        )
+    )
+    plant = _plant(
+        ros,
+        1.0,
+        Parameter("start_when_heard", value=True),
+        Parameter("startup_timeout_s", value=0.0),  # waits for the graph however long it takes
+    )
+
+    ros.spin_until(plant.done.done, 60.0, "the run to end")
+
+    assert plant.done.result() == 0
+    thrust = listener.by_stamp("plant/thrusters")
+    acting = sorted(t for t, msg in thrust.items() if np.any(np.asarray(msg.effort) != 0.0))
+    assert acting, "no command ever acted"
+    assert acting[0] < 0.5e9  # the start-up took 2.6 s of the clock before (issue 9)
+    assert controller._rejected == 0, controller._last_rejection

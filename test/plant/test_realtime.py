@@ -12,7 +12,7 @@ import pytest
 
 from uvms_model.scenario import load_scenario, scenario_path
 from uvms_plant.divergence import DivergenceLimits
-from uvms_plant.realtime import TOO_OLD, RealtimeStepper
+from uvms_plant.realtime import TOO_OLD, Endpoint, RealtimeStepper, graph_hears
 from uvms_plant.simulator import PlantSimulator
 from uvms_ros.inputs import OUT_OF_ORDER, STAMP_AHEAD
 
@@ -22,11 +22,13 @@ LOOSE = DivergenceLimits(1e3, 20.0, 20.0, 50.0)
 PUSH = np.array([0.0, 0.0, 40.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 
-def _stepper(steps: int = 4, limits: DivergenceLimits = LOOSE, **settings: float):
+def _stepper(
+    steps: int = 4, limits: DivergenceLimits = LOOSE, held: bool = False, **settings: float
+):
     values = {"command_timeout_s": 0.025, "future_stamp_tolerance_s": 0.005}
     values.update(settings)
     sim = PlantSimulator.from_scenario(SCENARIO)
-    return RealtimeStepper(sim, 0.03, steps, values, limits), values
+    return RealtimeStepper(sim, 0.03, steps, values, limits, held=held), values
 
 
 def _tick(stepper: RealtimeStepper):
@@ -106,3 +108,59 @@ def test_a_diverged_state_is_reported_by_the_step_that_made_it():
     instant, step = _tick(stepper)
     assert instant.control and instant.t_ns == 0
     assert step.diverged is not None and step.diverged.startswith("diverged: |v| = ")
+
+
+def test_a_held_clock_stays_at_0_integrating_nothing_until_released():
+    stepper, _ = _stepper(steps=2, held=True)
+    start = stepper.sim.state.p.copy()
+    held = [stepper.instant() for _ in range(7)]
+    # every dt / h = 3 ticks a control instant of step 0 (re-publish the initial state)
+    assert [(i.t_ns, i.k, i.control, i.held, i.last) for i in held] == [
+        (0, 0, c, True, False) for c in (True, False, False, True, False, False, True)
+    ]
+    assert stepper.sim.t == 0.0 and np.array_equal(stepper.sim.state.p, start)
+    assert stepper.failsafe_ticks == 0  # no simulated time passed on the failsafe
+
+    stepper.release()
+    seen = []
+    while True:
+        instant, _ = _tick(stepper)
+        seen.append((instant.t_ns // MS, instant.control, instant.held))
+        if instant.last:
+            break
+    assert seen[0] == (0, True, False)  # the clock starts at 0, with step 0's control instant
+    assert seen[-1] == (60, True, False) and stepper.sim.t == pytest.approx(0.06)
+    assert stepper.failsafe_ticks == 6  # no commands: the failsafe, from the clock's start on
+
+
+CONTROLLER = "/uvms_controller"
+PLANNER = "/uvms_planner"
+
+
+def _state(*subscribers: str, matched: int | None = None) -> list[Endpoint]:
+    count = len(subscribers) if matched is None else matched
+    return [
+        Endpoint(topic, count, subscribers) for topic in ("/clock", "odometry", "joint_states")
+    ]
+
+
+def test_the_graph_hears_the_plant_once_commands_and_every_listed_subscription_are_matched():
+    assert graph_hears([1, 1], {CONTROLLER}, _state(PLANNER, CONTROLLER)) is None
+    assert graph_hears([1, 1], {CONTROLLER}, _state(PLANNER, CONTROLLER, "/rec", "/rec")) is None
+
+
+def test_the_clock_waits_for_the_command_publishers():
+    assert graph_hears([1, 0], {CONTROLLER}, _state(CONTROLLER)) == "no command publisher matched"
+    assert graph_hears([], set(), _state(CONTROLLER)) == "no command publisher matched"
+    assert graph_hears([1, 1], set(), _state(CONTROLLER)) == "no command publisher matched"
+
+
+def test_the_clock_waits_for_the_controller_to_subscribe_and_every_subscription_to_match():
+    lacking = graph_hears([1, 1], {CONTROLLER}, _state(PLANNER))
+    assert lacking == "/uvms_controller not subscribed to /clock"
+    lacking = graph_hears([1, 1], {CONTROLLER}, _state(PLANNER, CONTROLLER, matched=1))
+    assert lacking == "/clock: 1 of 2 subscriptions matched"
+    only_joints = [*_state(CONTROLLER)[:2], Endpoint("joint_states", 0, [CONTROLLER])]
+    assert graph_hears([1, 1], {CONTROLLER}, only_joints) == (
+        "joint_states: 0 of 1 subscriptions matched"
+    )

@@ -2,7 +2,13 @@
 
 import pytest
 
-from uvms_ros.inputs import OUT_OF_ORDER, STAMP_AHEAD, LatestInput, stale_inputs
+from uvms_ros.inputs import (
+    OUT_OF_ORDER,
+    STAMP_AHEAD,
+    LatestInput,
+    clock_started,
+    stale_inputs,
+)
 
 MS = 1_000_000
 
@@ -60,3 +66,8 @@ def test_contract_rejections_are_counted_under_their_reason_and_reset_forgets() 
 def test_bad_limits_are_refused() -> None:
     with pytest.raises(ValueError, match="timeout_ns > 0"):
         LatestInput("odometry", timeout_ns=0, future_tolerance_ns=0)
+
+
+def test_a_sim_clock_reading_0_has_not_started_and_any_later_time_runs() -> None:
+    assert not clock_started(0)  # use_sim_time before /clock passed 0
+    assert clock_started(1) and clock_started(1_797_448_829_283_676_440)
