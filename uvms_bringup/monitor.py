@@ -74,8 +74,8 @@ class GraphMonitor:
     def real_time_factor(self) -> float | None:
         """Simulated over wall time between the first and the last /clock heard (None: too few).
 
-        The first /clock heard may come late (discovery; in real time the plant's clock runs
-        from its start), so the rate is measured, not the time since the start.
+        The first /clock past 0 may come late (discovery; the plant holds /clock at 0 until
+        the graph hears it), so the rate is measured, not the time since the start.
         """
         with self._lock:
             first, last = self.first_clock, self.last_clock

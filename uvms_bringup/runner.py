@@ -35,9 +35,14 @@ from its publisher; a matched subscription does not (DDS matches the two ends se
 under load one end can lag seconds behind). In lockstep the plant cannot take a step without the
 controller, so nothing is published before the recorder hears it (the controller's publishers,
 up for seconds by then, and ``plant/thrusters`` are the only paths not proven by a message; a
-lockstep bag missing part of a step is reported as a warning). In real time the plant's clock
-runs from its start, so the first seconds (until planner and controller hear the plant) are on
-the plant's failsafe and partly unrecorded.
+lockstep bag missing part of a step is reported as a warning). In real time the controller is
+not paused: the plant holds its clock at 0 (re-publishing /clock 0 and the initial state every
+control period, integrating nothing) until the graph hears it (``start_when_heard``, uvms_plant
+.node: the controller's command publishers matched with its subscriptions, and its /clock,
+odometry and joint_states publishers with every subscription the graph lists, the planner's,
+controller's, recorder's and monitor's once discovered), and planner and controller, stepping on
+timers of that clock, stay idle until it starts; so the run is controlled (and recorded) from
+its first control periods, and ``realtime.first_answer_s`` of metrics.json says when.
 
 End: the plant exits 0 after reporting "finished" (exit_on_finish); then planner and controller
 get SIGINT, then the recorder (which drains its queues and closes the bag); a process still alive

@@ -37,6 +37,17 @@ arrival, or replaced by the failsafe once it grew that old (or none yet), and /d
 reports STALE; a pair stamped more than ``future_stamp_tolerance_s`` ahead is refused. Refusals
 are counted by reason. /diagnostics also reports the tick period jitter (p99 of |period − plant
 step| over the last 6000 ticks) and the overruns (ticks skipped because one ran past the next).
+Start-up (``start_when_heard``, the default): the clock is held at 0 (every control period
+/clock 0, the initial state and its ground truth; nothing integrated, no failsafe counted) until
+the graph hears the plant (uvms_plant.realtime.graph_hears, checked every 50 ms on the executor
+thread): both command subscriptions matched with a publisher, and /clock, odometry and
+joint_states matched with every subscription the graph lists, those of the nodes publishing the
+commands among them. A planner and controller on use_sim_time step on timers of this clock, so a
+clock that ran before they heard it spent its first seconds on the failsafe (2.6 s at a load of 6
+on 2 cores, issue 9); held, it starts when they can answer, and runs on the wall clock from then
+on. After ``startup_timeout_s`` without the graph it starts anyway (a WARN names what it lacked;
+0 waits forever); ``start_when_heard: false`` starts it at once. The wall time of the
+"finished" line counts from the clock's start.
 
 In both modes a state that diverges (not finite, or beyond the ``max_*`` bounds:
 uvms_plant.divergence) stops the run before it is published: one line "aborted: diverged: ...",

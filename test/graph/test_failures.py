@@ -74,8 +74,7 @@ def test_a_stalled_controller_makes_the_plant_apply_the_failsafe_and_report_stal
     tmp_path, graph_tools
 ):
     with _graph_run(graph_tools, tmp_path, 12.0, "--mode", "realtime") as (run, run_dir, probe):
-        # In real time the plant's clock runs from its start: wait until the controller is in
-        # charge (the plant reports "running"), then one more second.
+        # Wait until the controller is in charge (the plant reports "running"), then 1 s more.
         running_at = graph_tools.wait_for(
             lambda: next(
                 (t for t, name, level, message in probe.statuses
