@@ -184,6 +184,7 @@ def test_a_realtime_command_older_than_the_timeout_is_never_applied(ros: Any) ->
                 Parameter("command_timeout_s", value=0.25),
                 Parameter("exit_on_finish", value=False),
                 Parameter("realtime_priority", value=0),
+                Parameter("start_when_heard", value=False),  # the source hears no /clock
             ],
         )
     )

@@ -209,6 +209,7 @@ def test_realtime_plant_uses_the_failsafe_when_commands_are_old(ros: Any) -> Non
                 Parameter("mode", value="realtime"),
                 Parameter("command_timeout_s", value=0.1),
                 Parameter("exit_on_finish", value=False),
+                Parameter("start_when_heard", value=False),  # the source hears no /clock
             ],
         )
     )
