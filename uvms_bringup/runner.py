@@ -438,7 +438,8 @@ class _Run:
         self.read_parameters(("planner", "controller"))
         self.wait_until(self.poll_parameters, "reading the parameters", STARTUP_TIMEOUT_S)
         # Lockstep: hold the controller while the plant starts, so that no step is taken before
-        # the recorder hears the plant. Real time: the plant runs on the wall clock anyway.
+        # the recorder hears the plant. Real time: the plant holds its clock at 0 until the graph
+        # (the recorder's subscriptions among it) hears it (start_when_heard).
         pause = spec.mode == "lockstep"
         if pause:
             self.processes["controller"].send(signal.SIGSTOP)

@@ -20,6 +20,8 @@ is refused. A watchdog (wall clock) reports STALE when no complete set came for
 valid sample with its own stamp and age (uvms_ros.inputs; keep-last-1 QoS, so a node that falls
 behind builds no backlog). The node steps on its own timer at the control rate (``step_trigger:
 timer``) or on the arrival of ``odometry`` / ``joint_states``, with dt measured from the clock.
+On sim time, before its clock runs (no /clock past 0 yet) it takes no input: a stamp ahead of a
+clock at 0 is the start-up, not counted as refused (uvms_ros.inputs.clock_started).
 Delay compensation (``delay_compensation``): the state is carried from its odometry stamp to
 t_act = now + ``actuation_delay_s`` with the nominal model under the commands already sent
 (uvms_model.prediction), the reference along its own velocity; the commands are stamped now.

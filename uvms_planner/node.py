@@ -17,7 +17,8 @@ clock or of the last answer refused. The watchdog reports STALE after ``input_ti
 
 ``mode: realtime``: each input is its latest valid sample (uvms_ros.inputs); the node steps on
 its own timer at the control rate (or on the arrival of ``step_trigger``), with dt measured from
-the clock; the planner's time is now minus the time of the first step. With
+the clock (on sim time it takes no input before the clock runs, uvms_ros.inputs.clock_started);
+the planner's time is now minus the time of the first step. With
 ``delay_compensation`` the measured state is carried from its odometry stamp to now at its own
 velocity. Outputs are stamped now. An input older than its limit stops the references (the
 controller then goes to its failsafe) and reports STALE; the planner restarts at the state

@@ -34,9 +34,12 @@ def _plant(ros: Any, duration_s: float, *overrides: Parameter) -> PlantNode:
     )
 
 
-def test_a_realtime_run_finishes_on_the_executor_with_exit_code_0(ros: Any) -> None:
+def test_a_realtime_run_nobody_hears_holds_its_clock_at_0_then_finishes_with_exit_code_0(
+    ros: Any,
+) -> None:
+    """Held until the start-up timeout (no controller answers), then the clock runs to t_N and
+    the run ends through the executor."""
     listener = ros.listen("odometry")
-    # held for 0.5 s (nobody answers): the listener hears t_0 however late it matched the plant
     plant = _plant(
         ros,
         0.3,
@@ -44,7 +47,7 @@ def test_a_realtime_run_finishes_on_the_executor_with_exit_code_0(ros: Any) -> N
         Parameter("startup_timeout_s", value=0.5),
     )
 
-    ros.spin_until(plant.done.done, 10.0, "the run to end")
+    ros.spin_until(plant.done.done, 20.0, "the run to end")
 
     assert plant.done.result() == 0
 
@@ -54,9 +57,16 @@ def test_a_realtime_run_finishes_on_the_executor_with_exit_code_0(ros: Any) -> N
 
     ros.spin_until(lambda: reported(diag.FINISHED), 5.0, "'finished' on /diagnostics")
     ros.spin_until(lambda: 300_000_000 in listener.by_stamp("odometry"), 5.0, "the last state")
-    stamps = sorted(listener.by_stamp("odometry"))
-    assert stamps[0] == 0 and stamps[-1] == 300_000_000  # t_0 .. t_N published, then the end
+    stamps = [stamp_key(msg.header.stamp) for msg in listener.messages["odometry"]]
+    held = stamps[: stamps.index(next(t for t in stamps if t > 0))]
+    assert len(held) >= 5 and set(held) == {0}  # step 0 every control period while held
+    assert sorted(set(stamps))[-1] == 300_000_000  # t_0 .. t_N published, then the end
     assert not plant._pacing.is_alive()
+
+    def warned(status: Any) -> bool:
+        return "clock started after" in status.message and "no command publisher" in status.message
+
+    assert listener.has_status("uvms_plant", warned)
 
 
 def test_an_error_inside_a_tick_aborts_the_run_naming_it(ros: Any) -> None:
@@ -79,29 +89,6 @@ def test_an_error_inside_a_tick_aborts_the_run_naming_it(ros: Any) -> None:
     status = listener.last_status("uvms_plant")
     assert "real-time stepping failed" in status.message and "state not finite" in status.message
     assert not plant._pacing.is_alive()
-
-
-def test_a_plant_nobody_hears_holds_its_clock_at_0_until_the_start_up_timeout(ros: Any) -> None:
-    listener = ros.listen("odometry")
-    plant = _plant(
-        ros,
-        0.3,
-        Parameter("start_when_heard", value=True),
-        Parameter("startup_timeout_s", value=0.5),
-    )
-
-    ros.spin_until(plant.done.done, 20.0, "the run to end")
-
-    assert plant.done.result() == 0
-    ros.spin_until(lambda: 300_000_000 in listener.by_stamp("odometry"), 5.0, "the last state")
-    stamps = [stamp_key(msg.header.stamp) for msg in listener.messages["odometry"]]
-    held = stamps[: stamps.index(next(t for t in stamps if t > 0))]
-    assert len(held) >= 5 and set(held) == {0}  # step 0 every control period while held
-
-    def warned(status: Any) -> bool:
-        return "clock started after" in status.message and "no command publisher" in status.message
-
-    ros.spin_until(lambda: listener.has_status("uvms_plant", warned), 5.0, "the warning")
 
 
 def test_a_realtime_loop_on_the_plants_clock_is_controlled_from_its_first_periods(
