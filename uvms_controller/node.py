@@ -21,7 +21,7 @@ valid sample with its own stamp and age (uvms_ros.inputs; keep-last-1 QoS, so a 
 behind builds no backlog). The node steps on its own timer at the control rate (``step_trigger:
 timer``) or on the arrival of ``odometry`` / ``joint_states``, with dt measured from the clock.
 On sim time, before its clock runs (no /clock past 0 yet) it takes no input: a stamp ahead of a
-clock at 0 is the start-up, not counted as refused (uvms_ros.inputs.clock_started).
+clock at 0 is the start-up, counted apart, not refused (uvms_ros.inputs.clock_started).
 Delay compensation (``delay_compensation``): the state is carried from its odometry stamp to
 t_act = now + ``actuation_delay_s`` with the nominal model under the commands already sent
 (uvms_model.prediction), the reference along its own velocity; the commands are stamped now.
@@ -102,7 +102,7 @@ from uvms_model.state import UvmsState
 from uvms_ros import diagnostics as diag
 from uvms_ros.answers import AnswerCache, Verdict, ahead_reason
 from uvms_ros.endpoints import publisher, subscription
-from uvms_ros.inputs import LatestInput, clock_started
+from uvms_ros.inputs import LatestInput
 from uvms_ros.matching import StampMatcher, stamp_key
 from uvms_ros.parameters import ParameterError, declare_node_parameters, load_scenario_parameter
 from uvms_ros.realtime import cpu_list, wire_frames
@@ -402,10 +402,9 @@ class ControllerNode(Node):
         return callback
 
     def _offer(self, item: LatestInput, value: Any, msg: Any, now: int) -> bool:
-        if not clock_started(now):  # no /clock yet: wait, nothing adopted, nothing refused
-            return False
-        if item.offer(value, stamp_key(msg.header.stamp), now):
-            return True
+        offered = item.offer_when_running(value, stamp_key(msg.header.stamp), now)
+        if offered or offered is None:  # None: no /clock yet, nothing adopted, nothing refused
+            return bool(offered)
         self._reject(item.last_refusal)
         return False
 

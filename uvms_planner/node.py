@@ -72,7 +72,7 @@ from uvms_model.state import UvmsState
 from uvms_ros import diagnostics as diag
 from uvms_ros.answers import AnswerCache, Verdict, ahead_reason
 from uvms_ros.endpoints import publisher, subscription
-from uvms_ros.inputs import LatestInput, clock_started
+from uvms_ros.inputs import LatestInput
 from uvms_ros.matching import StampMatcher, stamp_key
 from uvms_ros.parameters import ParameterError, declare_node_parameters, load_scenario_parameter
 from uvms_ros.realtime import cpu_list, wire_frames
@@ -256,9 +256,10 @@ class PlannerNode(Node):
             item.reject("contract", str(error))
             self._reject(str(error))
             return
-        if not clock_started(now):  # no /clock yet: wait, nothing adopted, nothing refused
+        offered = item.offer_when_running(value, stamp_key(msg.header.stamp), now)
+        if offered is None:  # no /clock yet: nothing adopted, nothing refused
             return
-        if not item.offer(value, stamp_key(msg.header.stamp), now):
+        if not offered:
             self._reject(item.last_refusal)
             return
         self._last_input = time.monotonic()

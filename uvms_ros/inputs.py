@@ -12,11 +12,11 @@ A sample is refused, counted under its reason, and never adopted when
   forged message: adopting it would make every true sample look old);
 * its stamp is older than the sample held (out of order: a late state is worth nothing).
 Before its clock runs (a node on sim time that has heard no /clock past 0 reads 0) every stamp
-looks ahead of it: that is the start-up, not a forged stamp, so a node takes no input, counts
-none and steps not, while :func:`clock_started` is false (the far-ahead refusal holds once the
-clock runs). An input is *fresh* while now − stamp <= its ``timeout_ns``; the node's step needs
-every input fresh, else it puts out the failsafe. No ROS here: the node shell feeds values and
-its clock.
+looks ahead of it: that is the start-up, not a forged stamp, so while :func:`clock_started` is
+false a node adopts no input and refuses none (:meth:`LatestInput.offer_when_running` counts
+them in ``before_clock``) and steps not; the far-ahead refusal holds once the clock runs. An
+input is *fresh* while now − stamp <= its ``timeout_ns``; the node's step needs every input
+fresh, else it puts out the failsafe. No ROS here: the node shell feeds values and its clock.
 """
 
 from __future__ import annotations
@@ -57,6 +57,7 @@ class LatestInput(Generic[T]):
         self.accepted = 0
         self.refused: Counter[str] = Counter()
         self.last_refusal = ""
+        self.before_clock = 0  # samples that came before the node's clock ran (not refused)
 
     def offer(self, value: T, stamp_ns: int, now_ns: int) -> bool:
         """Adopt ``value`` stamped ``stamp_ns`` unless its stamp is ahead or out of order."""
@@ -70,6 +71,14 @@ class LatestInput(Generic[T]):
         self.latest = Sample(value, stamp_ns, now_ns)
         self.accepted += 1
         return True
+
+    def offer_when_running(self, value: T, stamp_ns: int, now_ns: int) -> bool | None:
+        """:meth:`offer` once the node's clock runs; before (:func:`clock_started` false) the
+        sample is counted in ``before_clock``, neither adopted nor refused: None."""
+        if not clock_started(now_ns):
+            self.before_clock += 1
+            return None
+        return self.offer(value, stamp_ns, now_ns)
 
     def reject(self, reason: str, detail: str = "") -> None:
         """Count a refused sample under ``reason`` (the shell's own reasons: contract breaks)."""

@@ -90,5 +90,7 @@ class RealtimeLoop:
             values.update(self._ages[item.name].summary(f"{item.name}_age"))
             for reason, count in item.refused.items():
                 values[f"{item.name}_refused_{reason.replace(' ', '_')}"] = count
+            if item.before_clock:
+                values[f"{item.name}_before_clock"] = item.before_clock
         values.update(self._periods.summary("step_period"))
         return values

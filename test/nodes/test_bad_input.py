@@ -354,3 +354,41 @@ def test_a_backward_jump_of_the_clock_restarts_the_lockstep_controller(ros: Any)
     ros.spin_until(lambda: len(listener.by_stamp("controller/wrench")) == 2, 5.0, "run 1")
     step(0.0)  # the clock jumps back: a new run starts at t = 0
     ros.spin_until(lambda: 0 in listener.by_stamp("controller/wrench"), 5.0, "run 2's step 0")
+
+
+def test_a_realtime_controller_waits_for_its_clock_and_refuses_far_ahead_stamps_once_it_runs(
+    ros: Any,
+) -> None:
+    """Issue 9: on sim time, before /clock came, the controller refused the planner's references
+    as 'stamp 2.130 s ahead of the clock'; it counts them apart and waits. Once its clock runs,
+    a stamp 1000 s ahead is refused as before."""
+    scenario = load_scenario(scenario_path("paper_arc"))
+    planner = planner_from_parameters(scenario, ros_parameters("uvms_planner"))
+    overrides = [
+        Parameter("mode", value="realtime"),
+        Parameter("realtime_priority", value=0),
+        Parameter("use_sim_time", value=True),
+        Parameter("auto_arm", value=True),
+    ]
+    controller = ros.add(ControllerNode(context=ros.context, parameter_overrides=overrides))
+    feeder = ros.add(Feeder(context=ros.context))
+    clock = publisher(feeder, CLOCK)
+    ros.spin_until(
+        lambda: feeder.ready(1) and clock.get_subscription_count() >= 1, 10.0, "the controller"
+    )
+    inputs = (controller._odometry, controller._joints, controller._reference)
+
+    feeder.send(*controller_inputs(scenario, planner, 2.13))  # the clock still reads 0
+    ros.spin_until(lambda: all(item.before_clock >= 1 for item in inputs), 10.0, "all five")
+    assert controller._rejected == 0 and controller._steps == 0
+    assert all(item.latest is None and item.refused_total == 0 for item in inputs)
+
+    clock.publish(clock_msg(1.0))
+    ros.spin_until(
+        lambda: controller.get_clock().now().nanoseconds == 1_000_000_000, 10.0, "the clock at 1 s"
+    )
+    feeder.send(*controller_inputs(scenario, planner, 1000.0))
+    # odometry, joint_states and the references (joined by stamp: one offer)
+    ros.spin_until(lambda: controller._rejected >= 3, 10.0, "the far-ahead refusals")
+    assert "ahead of the clock" in controller._last_rejection
+    assert all(item.latest is None for item in inputs)

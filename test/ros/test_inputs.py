@@ -68,6 +68,14 @@ def test_bad_limits_are_refused() -> None:
         LatestInput("odometry", timeout_ns=0, future_tolerance_ns=0)
 
 
-def test_a_sim_clock_reading_0_has_not_started_and_any_later_time_runs() -> None:
-    assert not clock_started(0)  # use_sim_time before /clock passed 0
-    assert clock_started(1) and clock_started(1_797_448_829_283_676_440)
+def test_before_the_clock_runs_a_stamp_ahead_is_counted_apart_and_never_refused() -> None:
+    """Issue 9: a controller on sim time that had not heard /clock refused the planner's
+    references as 'ahead of the clock'; the far-ahead refusal stays for a running clock."""
+    assert not clock_started(0) and clock_started(1)  # sim time reads 0 before /clock passes 0
+    item: LatestInput[str] = LatestInput("references", 100, 5)
+    assert item.offer_when_running("early", 2_130_000_000, 0) is None
+    assert item.latest is None and item.refused_total == 0 and item.before_clock == 1
+    assert item.offer_when_running("far", 2_130_000_000, 1_000_000_000) is False
+    assert item.refused[STAMP_AHEAD] == 1 and item.latest is None
+    assert item.offer_when_running("now", 1_000_000_000, 1_000_000_000) is True
+    assert item.latest is not None and item.latest.value == "now"
