@@ -6,9 +6,13 @@ parameter overrides (uvms_bringup.runner.node_overrides), given to the nodes as
 ``parameter_overrides``; the node classes are the same as in the multi-process graph, built from
 outside (no node file knows it is composed).
 
-The start-up keeps the multi-process order: the controller is built with the others but not
-added to the executor (it takes no callback: the in-process form of the runner's SIGSTOP) until
-SIGUSR1, which the runner sends once the recorder has heard step 0 of the plant and the planner.
+The start-up keeps the multi-process order: in lockstep the controller is built with the others
+but not added to the executor (it takes no callback: the in-process form of the runner's
+SIGSTOP) until SIGUSR1, which the runner sends once the recorder has heard step 0 of the plant
+and the planner. In real time it is not held (as the runner does not pause it there): the
+plant's clock waits at 0 until the graph hears it, and a controller outside the executor would
+leave the first seconds of that clock on the plant's failsafe (the planner's step 0, which the
+runner waits for, comes only once the clock runs).
 End: the plant's ``done`` (exit_on_finish) or SIGINT/SIGTERM; then the recorder drains its queues
 and closes the bag, as its own main() does. Exit code: the plant's.
 """
@@ -63,6 +67,8 @@ def main(args: list[str] | None = None) -> None:
         for role in ("recorder", "planner", "plant"):
             executor.add_node(nodes[role])
         plant, recorder = nodes["plant"], nodes["recorder"]
+        if overrides["controller"].get("mode") == "realtime":
+            release.set()  # not held: see the module docstring
         released = False
         while not stop.is_set() and not plant.done.done():
             if release.is_set() and not released:

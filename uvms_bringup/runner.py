@@ -460,8 +460,8 @@ class _Run:
         self._step_until_done("plant")
 
     def _run_composed(self) -> None:
-        """The same sequence with the four nodes in one process: the controller is held out of
-        the executor (uvms_bringup.composed) until the recorder hears step 0."""
+        """The same sequence with the four nodes in one process: in lockstep the controller is
+        held out of the executor (uvms_bringup.composed) until the recorder hears step 0."""
         monitor = self.monitor
         assert monitor is not None
         self.parameters = {
