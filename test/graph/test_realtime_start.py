@@ -5,7 +5,9 @@ so the controller's first answer comes within a few control periods of the clock
 two ways: metrics.json's ``realtime.first_answer_s`` (from the controller's /diagnostics) and the
 bag's first ``plant/thrusters`` with a force that is not the failsafe's zero. Before, the clock
 ran from the plant's start and, at a load of 6 on 2 cores, the first answer came at t = 2.6 s
-(the planner's references meanwhile refused as "ahead" of the controller's unstarted clock).
+(the planner's references meanwhile refused as "ahead" of the controller's unstarted clock);
+composed, with the controller held out of the executor until the recorder heard the planner,
+at 2.8 s.
 """
 
 from __future__ import annotations
@@ -22,12 +24,15 @@ pytestmark = [pytest.mark.graph, pytest.mark.slow]
 FIRST_ANSWER_S = 0.5  # 50 control periods: load alone stays well inside, 2.6 s did not
 
 
-def test_a_realtime_run_is_controlled_from_the_start_of_the_plants_clock(tmp_path, graph_tools):
+@pytest.mark.parametrize("composed", [(), ("--composed",)], ids=["processes", "composed"])
+def test_a_realtime_run_is_controlled_from_the_start_of_the_plants_clock(
+    tmp_path, graph_tools, composed
+):
     scenario = graph_tools.short_scenario(tmp_path / "scenarios", duration_s=4.0)
     out = tmp_path / "out"
     run = graph_tools.uvms_run(
         "--scenario", str(scenario), "--case", "proposed_c1", "--out", str(out),
-        "--mode", "realtime",
+        "--mode", "realtime", *composed,
     )  # fmt: skip
     run_dir = out / "proposed_c1"
     metrics_file = run_dir / "metrics.json"
