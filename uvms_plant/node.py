@@ -400,8 +400,7 @@ class PlantNode(Node):
         instant = rt.instant()
         if instant.held:
             if instant.control:
-                self._publish_state(0, rt.tau_q_applied)
-                self._publish_ground_truth(self._state_msgs[1].header.stamp)
+                self._publish_ground_truth(self._publish_state(0, rt.tau_q_applied))
             return True
         if not instant.control:
             self._clock_pub.publish(clock_msg(nanoseconds_to_stamp(instant.t_ns)))
