@@ -37,8 +37,14 @@ controller, so nothing is published before the recorder hears it (the controller
 and ``plant/thrusters`` are the only paths not proven by a message: for them the runner waits
 until the writers report a matched reader, ``command_readers`` and ``thruster_readers`` on
 /diagnostics; a lockstep bag missing part of a step is reported as a warning). In real time the
-plant's clock runs from its start, so the first seconds (until planner and controller hear the
-plant) are on the plant's failsafe and partly unrecorded.
+controller is not paused: the plant holds its clock at 0 (re-publishing /clock 0 and the initial
+state every control period, integrating nothing) until the graph hears it (``start_when_heard``,
+uvms_plant.node: the controller's command publishers matched with its subscriptions, and its
+/clock, odometry and joint_states publishers with every subscription the graph lists, the
+planner's, controller's, recorder's and monitor's once discovered), and planner and controller,
+stepping on timers of that clock, stay idle until it starts; so the run is controlled (and
+recorded) from its first control periods, and ``realtime.first_answer_s`` of metrics.json says
+when.
 
 End: the plant exits 0 after reporting "finished" (exit_on_finish) once its subscribers have
 acknowledged every message; in lockstep the runner then waits until the recorder reports the last
@@ -46,11 +52,10 @@ step's stamp on every recorded topic (``last_stamp``), so that planner and contr
 stopped while the recorder still lacks some of their messages: a reliable reader that is behind
 (starved of CPU: a shared-memory queue overflowed) gets what it lost only when the writer's next
 heartbeat brings a repair (every 100 ms with config/dds/host_only.xml, 3 s by Fast DDS's default),
-and a writer that leaves first takes it along
-(the reader also drops what it holds beyond the gap: a 1 s run of two at a time on 2 busy cores
-kept 42 and 17 of its 101 steps). Then planner and controller get SIGINT, then the recorder
-(which drains its queues and closes the bag); a process still alive
-after the grace period gets SIGTERM, then SIGKILL. A node that exits earlier, a plant that
+and a writer that leaves first takes it along (the reader also drops what it holds beyond the
+gap: a 1 s run of two at a time on 2 busy cores kept 42 and 17 of its 101 steps). Then planner
+and controller get SIGINT, then the recorder (which drains its queues and closes the bag); a
+process still alive after the grace period gets SIGTERM, then SIGKILL. A node that exits earlier, a plant that
 aborts, a timeout or Ctrl-C stops everything the same way, and the run fails with the node's name
 and its last log lines; the bag stays readable (a killed recorder's bag is rebuilt from its
 complete chunks, uvms_analysis.salvage.recover_bag).
@@ -453,7 +458,8 @@ class _Run:
         self.read_parameters(("planner", "controller"))
         self.wait_until(self.poll_parameters, "reading the parameters", STARTUP_TIMEOUT_S)
         # Lockstep: hold the controller while the plant starts, so that no step is taken before
-        # the recorder hears the plant. Real time: the plant runs on the wall clock anyway.
+        # the recorder hears the plant. Real time: the plant holds its clock at 0 until the graph
+        # (the recorder's subscriptions among it) hears it (start_when_heard).
         pause = spec.mode == "lockstep"
         if pause:
             self.processes["controller"].send(signal.SIGSTOP)
@@ -480,8 +486,8 @@ class _Run:
         self._step_until_done("plant")
 
     def _run_composed(self) -> None:
-        """The same sequence with the four nodes in one process: the controller is held out of
-        the executor (uvms_bringup.composed) until the recorder hears step 0."""
+        """The same sequence with the four nodes in one process: in lockstep the controller is
+        held out of the executor (uvms_bringup.composed) until the recorder hears step 0."""
         monitor = self.monitor
         assert monitor is not None
         self.parameters = {

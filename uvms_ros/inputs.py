@@ -11,7 +11,11 @@ A sample is refused, counted under its reason, and never adopted when
 * its stamp is ahead of now by more than ``future_tolerance_ns`` (a clock that is wrong, or a
   forged message: adopting it would make every true sample look old);
 * its stamp is older than the sample held (out of order: a late state is worth nothing).
-An input is *fresh* while now − stamp <= its ``timeout_ns``; the node's step needs every input
+Before its clock runs (a node on sim time that has heard no /clock past 0 reads 0) every stamp
+looks ahead of it: that is the start-up, not a forged stamp, so while :func:`clock_started` is
+false a node adopts no input and refuses none (:meth:`LatestInput.offer_when_running` counts
+them in ``before_clock``) and steps not; the far-ahead refusal holds once the clock runs. An
+input is *fresh* while now − stamp <= its ``timeout_ns``; the node's step needs every input
 fresh, else it puts out the failsafe. No ROS here: the node shell feeds values and its clock.
 """
 
@@ -53,6 +57,7 @@ class LatestInput(Generic[T]):
         self.accepted = 0
         self.refused: Counter[str] = Counter()
         self.last_refusal = ""
+        self.before_clock = 0  # samples that came before the node's clock ran (not refused)
 
     def offer(self, value: T, stamp_ns: int, now_ns: int) -> bool:
         """Adopt ``value`` stamped ``stamp_ns`` unless its stamp is ahead or out of order."""
@@ -66,6 +71,14 @@ class LatestInput(Generic[T]):
         self.latest = Sample(value, stamp_ns, now_ns)
         self.accepted += 1
         return True
+
+    def offer_when_running(self, value: T, stamp_ns: int, now_ns: int) -> bool | None:
+        """:meth:`offer` once the node's clock runs; before (:func:`clock_started` false) the
+        sample is counted in ``before_clock``, neither adopted nor refused: None."""
+        if not clock_started(now_ns):
+            self.before_clock += 1
+            return None
+        return self.offer(value, stamp_ns, now_ns)
 
     def reject(self, reason: str, detail: str = "") -> None:
         """Count a refused sample under ``reason`` (the shell's own reasons: contract breaks)."""
@@ -89,6 +102,12 @@ class LatestInput(Generic[T]):
     def refused_total(self) -> int:
         """Every refused sample, whatever the reason."""
         return sum(self.refused.values())
+
+
+def clock_started(now_ns: int) -> bool:
+    """Whether the node's clock runs: on sim time it reads 0 until /clock passes 0 (a wall
+    clock never reads 0)."""
+    return now_ns > 0
 
 
 def stale_inputs(inputs: Iterable[LatestInput], now_ns: int) -> list[str]:

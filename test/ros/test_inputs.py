@@ -2,7 +2,13 @@
 
 import pytest
 
-from uvms_ros.inputs import OUT_OF_ORDER, STAMP_AHEAD, LatestInput, stale_inputs
+from uvms_ros.inputs import (
+    OUT_OF_ORDER,
+    STAMP_AHEAD,
+    LatestInput,
+    clock_started,
+    stale_inputs,
+)
 
 MS = 1_000_000
 
@@ -60,3 +66,16 @@ def test_contract_rejections_are_counted_under_their_reason_and_reset_forgets() 
 def test_bad_limits_are_refused() -> None:
     with pytest.raises(ValueError, match="timeout_ns > 0"):
         LatestInput("odometry", timeout_ns=0, future_tolerance_ns=0)
+
+
+def test_before_the_clock_runs_a_stamp_ahead_is_counted_apart_and_never_refused() -> None:
+    """Issue 9: a controller on sim time that had not heard /clock refused the planner's
+    references as 'ahead of the clock'; the far-ahead refusal stays for a running clock."""
+    assert not clock_started(0) and clock_started(1)  # sim time reads 0 before /clock passes 0
+    item: LatestInput[str] = LatestInput("references", 100, 5)
+    assert item.offer_when_running("early", 2_130_000_000, 0) is None
+    assert item.latest is None and item.refused_total == 0 and item.before_clock == 1
+    assert item.offer_when_running("far", 2_130_000_000, 1_000_000_000) is False
+    assert item.refused[STAMP_AHEAD] == 1 and item.latest is None
+    assert item.offer_when_running("now", 1_000_000_000, 1_000_000_000) is True
+    assert item.latest is not None and item.latest.value == "now"
