@@ -55,9 +55,9 @@ heartbeat brings a repair (every 100 ms with config/dds/host_only.xml, 3 s by Fa
 and a writer that leaves first takes it along (the reader also drops what it holds beyond the
 gap: a 1 s run of two at a time on 2 busy cores kept 42 and 17 of its 101 steps). Then planner
 and controller get SIGINT, then the recorder (which drains its queues and closes the bag); a
-process still alive after the grace period gets SIGTERM, then SIGKILL. A node that exits earlier, a plant that
-aborts, a timeout or Ctrl-C stops everything the same way, and the run fails with the node's name
-and its last log lines; the bag stays readable (a killed recorder's bag is rebuilt from its
+process still alive after the grace period gets SIGTERM, then SIGKILL. A node that exits
+earlier, a plant that aborts, a timeout or Ctrl-C stops everything the same way, and the run
+fails with the node's name and its last log lines; the bag stays readable (a killed recorder's bag is rebuilt from its
 complete chunks, uvms_analysis.salvage.recover_bag).
 
 The runner's own files (logs/runner.log, parameters.yaml, metrics.json, comparison.json) on a
