@@ -57,8 +57,8 @@ gap: a 1 s run of two at a time on 2 busy cores kept 42 and 17 of its 101 steps)
 and controller get SIGINT, then the recorder (which drains its queues and closes the bag); a
 process still alive after the grace period gets SIGTERM, then SIGKILL. A node that exits
 earlier, a plant that aborts, a timeout or Ctrl-C stops everything the same way, and the run
-fails with the node's name and its last log lines; the bag stays readable (a killed recorder's bag is rebuilt from its
-complete chunks, uvms_analysis.salvage.recover_bag).
+fails with the node's name and its last log lines; the bag stays readable (a killed recorder's
+bag is rebuilt from its complete chunks, uvms_analysis.salvage.recover_bag).
 
 The runner's own files (logs/runner.log, parameters.yaml, metrics.json, comparison.json) on a
 full disk or a lost folder: the run fails (exit 1) with one line naming the file, after the nodes
