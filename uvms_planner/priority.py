@@ -53,13 +53,19 @@ from uvms_model.scenario import Scenario
 from uvms_model.state import UvmsState
 
 from .fuzzy import MEMBERSHIP_NAMES, RULE_NAMES, FuzzyNetwork
-from .tasks import JointLimitTask, VehiclePitchTask
+from .tasks import (
+    JointLimitTask,
+    VehiclePitchTask,
+    manipulability,
+    manipulability_activation,
+)
 from .trajectory import AnchoredTrajectory, Trajectory, heading, trajectory_from_config
 from .weighting import ActuatedSubspace, coordination_weights, joint_limit_weights
 
 METHODS = ("pse", "wpse", "proposed")
 FEEDBACKS = ("measured", "integrated")
 ANCHORS = ("absolute", "ee_at_arming")
+_MANIPULABILITY_STEP_RAD = 1e-4  # forward-difference step of the manipulability gradient
 
 
 class PlannerConfigError(ValueError):
@@ -144,6 +150,15 @@ PLANNER_RULES: Final = {
     "pitch_guard_lead_s": non_negative(
         "the pitch guard: T_g of its predicted pitch theta + T_g theta_dot", "s"
     ),
+    "manipulability_gain": non_negative(
+        "our extension (docs/math.md), under-actuated vehicles only: gain k_m of the joint "
+        "rates k_m h grad_q w of the actuated EE Jacobian's manipulability w (0: off)",
+        "1/s",
+    ),
+    "manipulability_sigma_on": positive(
+        "the manipulability task acts while the smallest singular value of J S is below this",
+        "-",
+    ),
 }
 """The schema of PlannerConfig (the ``uvms_planner`` block of config/params/planner.yaml): read
 by PlannerConfig.from_params and declared as the node's ROS parameters (uvms_planner.parameters).
@@ -181,6 +196,8 @@ class PlannerConfig:
     pitch_guard_on_deg: float
     pitch_guard_band_deg: float
     pitch_guard_lead_s: float
+    manipulability_gain: float
+    manipulability_sigma_on: float
 
     @classmethod
     def from_params(cls, params: Mapping[str, Any]) -> PlannerConfig:
@@ -379,6 +396,7 @@ class TaskPriorityPlanner:
             secondary = alpha_jl * jl.jacobian(eta, q).T @ (c.k_jl * sigma_jl)
             secondary += alpha_va * va.jacobian(eta, q).T @ (c.k_va * sigma_va)
             if not self._full_rank:
+                secondary += self._manipulability_rates(p, quat, q, J)
                 S = self._actuated.S
                 secondary = S @ (S.T @ secondary)
             zeta_r = J_w @ task_rate + null @ secondary
@@ -419,6 +437,31 @@ class TaskPriorityPlanner:
         )
         self._integrate(zeta_r)
         return PlannerOutput(reference, internals)
+
+    def _manipulability_rates(
+        self, p: np.ndarray, quat: np.ndarray, q: np.ndarray, J: np.ndarray
+    ) -> np.ndarray:
+        """The manipulability task's velocity (nv,) (our extension, docs/math.md): joint rates
+        k_m h ∂w/∂q [rad/s], w the manipulability of J S at (p, quat, q), h from the smallest
+        singular value of J S (manipulability_activation); zero at h = 0.
+
+        ∂w/∂q by forward differences of _MANIPULABILITY_STEP_RAD: w ~ |sin q1| has a kink at
+        the singular pose, where the forward difference picks the side of increasing q."""
+        c = self.config
+        rates = np.zeros(self.nv)
+        J_a = self._actuated.restrict_jacobian(J)
+        sigma_min = float(np.linalg.svd(J_a, compute_uv=False)[-1])
+        h = manipulability_activation(sigma_min, c.manipulability_sigma_on)
+        if h == 0.0 or c.manipulability_gain == 0.0:
+            return rates
+        w0 = manipulability(J_a)
+        for i in range(self.description.n_joints):
+            q_step = q.copy()
+            q_step[i] += _MANIPULABILITY_STEP_RAD
+            J_step = self.kinematics.ee_jacobian(np.concatenate([p, quat, q_step]))
+            w = manipulability(self._actuated.restrict_jacobian(J_step))
+            rates[6 + i] = (w - w0) / _MANIPULABILITY_STEP_RAD
+        return c.manipulability_gain * h * rates
 
     def _integrate(self, zeta_r: np.ndarray) -> None:
         """(η_r, q_r) ← (η_r, q_r) ⊕ ζ_r dt on the free-flyer manifold (exact for constant ζ_r)."""

@@ -116,3 +116,15 @@ class VehiclePitchTask(Task):
     def error(self, eta: np.ndarray, q: np.ndarray) -> np.ndarray:
         """σ̃_VA = -θ (1,) [rad]."""
         return -self.value(eta, q)
+
+
+def manipulability(J_a: np.ndarray) -> float:
+    """w = sqrt(det(J_a J_aᵀ)) = Π σ_i of the actuated EE Jacobian J_a = J S (6, r + n) (our
+    extension, docs/math.md); 0 where J_a has rank < 6."""
+    return float(np.prod(np.linalg.svd(J_a, compute_uv=False)[:6]))
+
+
+def manipulability_activation(sigma_min: float, sigma_on: float) -> float:
+    """The manipulability task's weight h = 1 − σ_min/σ_on ∈ (0, 1] while the smallest singular
+    value σ_min of J S is below σ_on, 0 from σ_on on (our extension, docs/math.md)."""
+    return max(0.0, 1.0 - float(sigma_min) / sigma_on)

@@ -29,6 +29,12 @@ uvms_planner:
     pitch_guard_on_deg: 10.0
     pitch_guard_band_deg: 3.0
     pitch_guard_lead_s: 0.5   # T_g ~ the filter's 0.2 s + 1/k_va: the time the pitch task needs to act [s]
+    # Our extension (docs/math.md), under-actuated vehicles only (rank B_T < 6; never acts on a
+    # fully actuated one): joint rates k_m h grad_q w in the null space, w = sqrt(det(J S (J S)^T)),
+    # h = 1 - sigma_min(J S)/sigma_on while below sigma_on (0.6: the sigma_min of J S of the fully
+    # actuated UVMS on the article's arc, 0.59-0.62)
+    manipulability_gain: 3.0        # k_m [1/s] (= k_va); 0: off
+    manipulability_sigma_on: 0.6    # [-]
 
 # The planner's ROS shell (uvms_planner/node.py). A wildcard block, so that the block above stays
 # exactly the PlannerConfig fields (PlannerConfig.from_params refuses keys it does not know); pass

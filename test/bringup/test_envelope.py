@@ -52,3 +52,19 @@ def test_the_pitch_guard_keeps_the_pitch_under_15_degrees_through_the_3kg_grab()
         pitch[guard] = result.metrics["vehicle_pitch_max_abs_deg"]
         assert result.metrics["ee_position_error_final_m"] < 0.02
     assert pitch[False] > 15.0 > pitch[True]
+
+
+def test_the_manipulability_task_keeps_the_vehicle_without_roll_authority_on_its_path():
+    """Our extension (docs/math.md): on the rank-5 vehicle the run starts where J S has rank 5
+    (q1 = 0); without the manipulability task vehicle and arm diverge within 6 s (pitch past
+    60 deg, q2 on its limit), with it the EE tracks and the pitch stays under 15 deg."""
+    scenario = load_scenario(config_dir() / "scenarios" / "envelope" / "no_roll_authority.yaml")
+    short = dataclasses.replace(scenario, duration_s=6.0)
+    params = ros_parameters("uvms_planner")
+    off = run_case(short, "proposed_c1", planner_params={**params, "manipulability_gain": 0.0})
+    on = run_case(short, "proposed_c1")
+    assert off.metrics["vehicle_pitch_max_abs_deg"] > 30.0
+    assert on.metrics["vehicle_pitch_max_abs_deg"] < 15.0
+    assert on.metrics["ee_position_error_rms_m"] < 0.02
+    assert on.metrics["joint_limit_violation_s"] == 0.0
+    assert np.max(np.abs(on.series["zeta_r"][:, 3])) == 0.0  # no roll asked for

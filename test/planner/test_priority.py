@@ -143,6 +143,8 @@ def test_internals_expose_memberships_rules_and_gains(scenario):
         ({"colour": 1}, "colour"),
         ({"pitch_guard_band_deg": 0.0}, "pitch_guard_band_deg"),
         ({"pitch_guard_lead_s": -1.0}, "pitch_guard_lead_s"),
+        ({"manipulability_gain": -1.0}, "manipulability_gain"),
+        ({"manipulability_sigma_on": 0.0}, "manipulability_sigma_on"),
     ],
 )
 def test_bad_parameters_are_refused_by_name(scenario, override, word):
@@ -210,6 +212,52 @@ def test_secondary_tasks_move_only_along_actuated_directions(scenario):
     zeta_r = planner.update(0.0, pitched).reference.zeta_r
     assert abs(zeta_r[4]) < 1e-10  # no pitch rate: the pitch task cannot be served
     assert np.linalg.norm(zeta_r[6:]) > 1e-3  # the joint-limit task still moves the joints
+
+
+def _without_roll_authority(description):
+    """As config/scenarios/envelope/no_roll_authority.yaml: the vertical thrusters on the centre
+    line, the horizontal ones in the body x-y plane: no roll moment (rank 5)."""
+    thrusters = tuple(
+        dataclasses.replace(t, position=t.position * np.array([1.0, 0.0, 1.0]))
+        if abs(t.direction[2]) > 0.5
+        else dataclasses.replace(t, position=t.position * np.array([1.0, 1.0, 0.0]))
+        for t in description.thrusters
+    )
+    return dataclasses.replace(description, thrusters=thrusters)
+
+
+def _first_zeta_r(scenario, description, **overrides):
+    params = ros_parameters("uvms_planner")
+    params.update(overrides)
+    config = PlannerConfig.from_params(params)
+    planner = TaskPriorityPlanner(
+        description, config, 0.01, load_fuzzy_network(config.fuzzy_network)
+    )
+    planner.set_trajectory(scenario_trajectory(scenario, planner))
+    planner.reset(scenario.initial_state)
+    return planner, planner.update(0.0, scenario.initial_state).reference.zeta_r
+
+
+def test_the_manipulability_task_turns_the_arm_out_of_the_rank_5_start(scenario):
+    """Our extension (docs/math.md): without roll authority, at the article's start (q1 = 0) no
+    actuated direction rotates the EE about body x (J S has rank 5); the task asks q1 to move
+    (the forward difference picks q1 > 0), without it the planner leaves q1 at rest."""
+    description = _without_roll_authority(scenario.description)
+    B = description.thruster_matrix
+    assert np.linalg.matrix_rank(B) == 5 and np.allclose(B[3], 0.0)
+    planner, with_task = _first_zeta_r(scenario, description)
+    J_a = planner.kinematics.ee_jacobian(scenario.initial_state.q_pin) @ planner._actuated.S
+    assert np.linalg.svd(J_a, compute_uv=False)[-1] < 1e-6
+    _, without = _first_zeta_r(scenario, description, manipulability_gain=0.0)
+    assert abs(without[6]) < 1e-6
+    assert with_task[6] > 0.05  # rad/s
+    assert abs(with_task[3]) < 1e-12  # still no roll rate
+
+
+def test_the_manipulability_task_does_nothing_on_a_fully_actuated_vehicle(scenario):
+    _, on = _first_zeta_r(scenario, scenario.description, manipulability_gain=10.0)
+    _, off = _first_zeta_r(scenario, scenario.description, manipulability_gain=0.0)
+    np.testing.assert_array_equal(on, off)
 
 
 def test_led_pitch_adds_the_euler_pitch_rate_times_the_lead():

@@ -9,7 +9,13 @@ from uvms_model.frames import (
     rotation_from_rpy,
     rpy_from_rotation,
 )
-from uvms_planner.tasks import JointLimitTask, VehiclePitchTask, distance_to_nearest_bound
+from uvms_planner.tasks import (
+    JointLimitTask,
+    VehiclePitchTask,
+    distance_to_nearest_bound,
+    manipulability,
+    manipulability_activation,
+)
 
 
 @pytest.fixture(scope="module")
@@ -89,3 +95,18 @@ def test_distance_to_nearest_bound_is_the_smaller_gap_and_negative_outside():
 def test_joint_limit_distances_feed_the_selected_joints(tasks, description):
     q = description.q_min + np.array([0.1, 0.2, 0.3])
     np.testing.assert_allclose(tasks[0].distances(q), [0.2, 0.3])
+
+
+def test_manipulability_is_the_product_of_the_singular_values_and_zero_at_rank_loss():
+    rng = np.random.default_rng(7)
+    J_a = rng.normal(size=(6, 8))
+    assert manipulability(J_a) == pytest.approx(np.sqrt(np.linalg.det(J_a @ J_a.T)))
+    J_a[3] = 0.0  # no actuated direction rotates the EE about x
+    assert manipulability(J_a) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_manipulability_activation_falls_linearly_to_zero_at_sigma_on():
+    assert manipulability_activation(0.0, 0.6) == 1.0
+    assert manipulability_activation(0.3, 0.6) == pytest.approx(0.5)
+    assert manipulability_activation(0.6, 0.6) == 0.0
+    assert manipulability_activation(0.9, 0.6) == 0.0
