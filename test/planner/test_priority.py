@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from uvms_model.paths import ros_parameters
+from uvms_model.paths import config_dir, ros_parameters
 from uvms_model.scenario import load_scenario, scenario_path
 from uvms_model.state import UvmsState
 from uvms_planner.parameters import load_fuzzy_network, planner_from_parameters
@@ -214,18 +214,6 @@ def test_secondary_tasks_move_only_along_actuated_directions(scenario):
     assert np.linalg.norm(zeta_r[6:]) > 1e-3  # the joint-limit task still moves the joints
 
 
-def _without_roll_authority(description):
-    """As config/scenarios/envelope/no_roll_authority.yaml: the vertical thrusters on the centre
-    line, the horizontal ones in the body x-y plane: no roll moment (rank 5)."""
-    thrusters = tuple(
-        dataclasses.replace(t, position=t.position * np.array([1.0, 0.0, 1.0]))
-        if abs(t.direction[2]) > 0.5
-        else dataclasses.replace(t, position=t.position * np.array([1.0, 1.0, 0.0]))
-        for t in description.thrusters
-    )
-    return dataclasses.replace(description, thrusters=thrusters)
-
-
 def _first_zeta_r(scenario, description, **overrides):
     params = ros_parameters("uvms_planner")
     params.update(overrides)
@@ -242,7 +230,8 @@ def test_the_manipulability_task_turns_the_arm_out_of_the_rank_5_start(scenario)
     """Our extension (docs/math.md): without roll authority, at the article's start (q1 = 0) no
     actuated direction rotates the EE about body x (J S has rank 5); the task asks q1 to move
     (the forward difference picks q1 > 0), without it the planner leaves q1 at rest."""
-    description = _without_roll_authority(scenario.description)
+    envelope = config_dir() / "scenarios" / "envelope"
+    description = load_scenario(envelope / "no_roll_authority.yaml").description
     B = description.thruster_matrix
     assert np.linalg.matrix_rank(B) == 5 and np.allclose(B[3], 0.0)
     planner, with_task = _first_zeta_r(scenario, description)
