@@ -189,14 +189,15 @@ def _data(run_dir: Path, expected_steps: int) -> tuple[str, str]:
 
 def _reason(stderr: str) -> str:
     """The one-line reason of a run's stderr: its first ``uvms run:`` error (without the log
-    excerpt that follows) and the first ERROR a node logged, else the last line."""
+    excerpt that follows) and the first ERROR a node logged (unless the error says it already),
+    else the last line."""
     lines = [line.strip() for line in stderr.splitlines() if line.strip()]
     errors = [x for x in lines if x.startswith("uvms run:") and "warning:" not in x]
     if not errors:
         return lines[-1].split(" -> ")[0] if lines else "(nothing on stderr)"
     reason = errors[0].removeprefix("uvms run: ").split("; its last log lines")[0]
     logged = [x.split("]: ", 1)[-1] for x in lines if x.startswith("[ERROR]")]
-    return f"{reason} ({logged[0]})" if logged else reason
+    return f"{reason} ({logged[0]})" if logged and logged[0] not in reason else reason
 
 
 def run_fault(fault: Fault, root: Path) -> tuple[str, str, str, str]:

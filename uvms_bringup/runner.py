@@ -43,8 +43,9 @@ End: the plant exits 0 after reporting "finished" (exit_on_finish); then planner
 get SIGINT, then the recorder (which drains its queues and closes the bag); a process still alive
 after the grace period gets SIGTERM, then SIGKILL. A node that exits earlier, a plant that
 aborts, a timeout or Ctrl-C stops everything the same way, and the run fails with the node's name
-and its last log lines; the bag stays readable (a killed recorder's bag is rebuilt from its
-complete chunks, uvms_analysis.salvage.recover_bag).
+and its last ERROR (a plant's "aborted: diverged: ...") on one line, then its last log lines; the
+bag stays readable (a killed recorder's bag is rebuilt from its complete chunks,
+uvms_analysis.salvage.recover_bag).
 
 The runner's own files (logs/runner.log, parameters.yaml, metrics.json, comparison.json) on a
 full disk or a lost folder: the run fails (exit 1) with one line naming the file, after the nodes
@@ -271,11 +272,16 @@ class _Run:
                 raise RunError(self.died_message(process))
 
     def died_message(self, process: NodeProcess) -> str:
+        """The node, how it ended and its last ERROR (the reason, as a plant's "aborted:
+        diverged: ...") on the first line; then its last log lines."""
         t = self.monitor.sim_time if self.monitor is not None else 0.0
-        lines = "\n".join(f"    {line}" for line in process.tail()) or "    (no output)"
+        tail = process.tail()
+        errors = [line.split("]: ", 1)[-1] for line in tail if line.startswith("[ERROR]")]
+        reason = f": {errors[-1]}" if errors else ""
+        lines = "\n".join(f"    {line}" for line in tail) or "    (no output)"
         return (
             f"{self.spec.case}: the {process.role} ({process.name}) "
-            f"{describe_exit(process.returncode)} at t = {t:.2f} s; its last log lines "
+            f"{describe_exit(process.returncode)} at t = {t:.2f} s{reason}; its last log lines "
             f"({process.log_path}):\n{lines}"
         )
 

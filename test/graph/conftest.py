@@ -37,15 +37,18 @@ def graph_env() -> dict[str, str]:
     return env
 
 
-def short_scenario(folder: Path, duration_s: float, name: str = "short_arc") -> Path:
-    """A scenario file ``extends: paper_arc`` with another duration, in ``folder``.
+def short_scenario(
+    folder: Path, duration_s: float, name: str = "short_arc", extra: str = ""
+) -> Path:
+    """A scenario file ``extends: paper_arc`` with another duration (and the YAML lines
+    ``extra``, e.g. a disturbance), in ``folder``.
 
     ``extends`` resolves in the file's own folder, so paper_arc.yaml is copied next to it.
     """
     folder.mkdir(parents=True, exist_ok=True)
     shutil.copy(config_dir() / "scenarios" / "paper_arc.yaml", folder / "paper_arc.yaml")
     path = folder / f"{name}.yaml"
-    path.write_text(f"extends: paper_arc\nname: {name}\nduration_s: {duration_s}\n")
+    path.write_text(f"extends: paper_arc\nname: {name}\nduration_s: {duration_s}\n{extra}")
     return path
 
 

@@ -8,9 +8,13 @@
   its last log lines, and the bag up to that moment reads back (a killed recorder's bag rebuilt
   from its complete chunks, with the run's metadata);
 * a scenario that does not exist: a one-line error, no traceback, no node started;
+* a diverging scenario (a 100 m/s current): the plant stops the run before the runaway state is
+  published, ERROR "aborted: diverged: ..." on /diagnostics, `uvms run` exits 1 with the reason on
+  its one FAILED line, and the bag (closed, with its metadata) reads back;
 * the runner killed (SIGKILL) mid-run: no node outlives it, and its domain stays leased until the
-  last node is gone; the runner hung up (SIGHUP, a closed terminal): the run stops in order, the
-  bag closed.
+  last node is gone; the runner hung up (SIGHUP, a closed terminal), terminated (SIGTERM, what a
+  CI `timeout` sends) or interrupted (SIGINT): the run stops in order, the bag closed, exit 130,
+  and the domain stays leased until every node is gone.
 """
 
 from __future__ import annotations
@@ -34,6 +38,7 @@ from uvms_bringup.processes import NODES
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
+ERROR = 2
 STALE = 3
 
 
@@ -211,6 +216,23 @@ def _domain_free(domain: int) -> bool:
         return True
 
 
+def _wait_ended_and_free(graph_tools, domain: int, pids: dict[str, int]) -> None:
+    """Wait until every process of ``pids`` has ended and ``domain`` can be taken; the test fails
+    if the domain is free while one of them still runs, or if none ran at the first look (then
+    nothing was shown)."""
+    held_while_alive = []
+
+    def settled() -> bool:
+        alive = [role for role, pid in pids.items() if _alive(pid)]
+        free = _domain_free(domain)
+        assert not (free and alive), f"domain {domain} free while the {alive} still run"
+        held_while_alive.append(bool(alive))
+        return not alive and free
+
+    graph_tools.wait_for(settled, 60, "the processes to end and the domain to be free")
+    assert held_while_alive[0], "the processes were gone before the first look: nothing was shown"
+
+
 def test_a_runner_killed_by_sigkill_leaves_no_node_and_its_domain_leased_until_they_are_gone(
     tmp_path, graph_tools
 ):
@@ -220,17 +242,7 @@ def test_a_runner_killed_by_sigkill_leaves_no_node_and_its_domain_leased_until_t
         pids = {role: graph_tools.node_pid(run_dir, role) for role in NODES}
         run.kill()
         run.wait()
-        held_while_alive = []
-
-        def settled() -> bool:
-            alive = [role for role, pid in pids.items() if _alive(pid)]
-            free = _domain_free(domain)
-            assert not (free and alive), f"domain {domain} free while the {alive} still run"
-            held_while_alive.append(bool(alive))
-            return not alive and free
-
-        graph_tools.wait_for(settled, 60, "the nodes to end and the domain to be free")
-    assert held_while_alive[0], "the nodes were gone before the first look: nothing was shown"
+        _wait_ended_and_free(graph_tools, domain, pids)
     # The recorder gets SIGTERM from its guard (two or three: the parent watch's and the death
     # signal, probably once per dying runner thread that the kernel hands it to) and closes the
     # bag, 0.5 to 0.9 s after the first, in each of 34 runs under load. Seen twice in an earlier
@@ -248,16 +260,66 @@ def test_a_runner_killed_by_sigkill_leaves_no_node_and_its_domain_leased_until_t
         assert reader.message_count > 0
 
 
-def test_a_runner_hung_up_stops_the_run_in_order_and_closes_the_bag(tmp_path, graph_tools):
+@pytest.mark.parametrize(
+    "signum", [signal.SIGHUP, signal.SIGTERM, signal.SIGINT], ids=lambda s: signal.Signals(s).name
+)
+def test_a_runner_stopped_by_a_signal_stops_the_run_in_order_and_closes_the_bag(
+    tmp_path, graph_tools, signum
+):
+    """SIGHUP (a closed terminal), SIGTERM (kill, a CI `timeout`), SIGINT (Ctrl-C to the runner
+    alone: the nodes are in sessions of their own): the nodes stopped, the bag closed, exit 130;
+    the domain stays leased until every node is gone (the runner lets it go after closing its
+    own participant, and then only writes its files)."""
     with _graph_run(graph_tools, tmp_path, 30.0) as (run, run_dir, probe):
         graph_tools.wait_for(lambda: probe.sim_time >= 1.0, 60, "t >= 1 s")
+        domain = graph_tools.domain_of(run_dir)
         pids = {role: graph_tools.node_pid(run_dir, role) for role in NODES}
-        run.send_signal(signal.SIGHUP)
+        run.send_signal(signum)
+        _wait_ended_and_free(graph_tools, domain, pids)
         _, stderr = run.communicate(timeout=120)
     assert run.returncode == 130, stderr
     assert "interrupted at t =" in stderr and "Traceback" not in stderr
-    assert not [role for role, pid in pids.items() if _alive(pid)]
     bag = run_dir / "bag"
     assert (bag / "metadata.yaml").is_file()
     record, _ = read_run(bag)
     assert record.t.size >= 50
+
+
+HUGE_CURRENT = "disturbances:\n  current:\n    velocity_ned_m_s: [100.0, 0.0, 0.0]\n"
+
+
+def test_a_diverging_run_fails_in_one_line_with_an_error_on_diagnostics_and_a_readable_bag(
+    tmp_path, graph_tools
+):
+    """Issue 11: a 100 m/s current once ended the plant with a traceback, nothing on
+    /diagnostics, and positions of 3e14 m in the bag."""
+    scenario = graph_tools.short_scenario(tmp_path / "scenarios", 2.0, extra=HUGE_CURRENT)
+    out = tmp_path / "out"
+    result = graph_tools.uvms_run(
+        "--scenario", str(scenario), "--case", "proposed_c1", "--out", str(out)
+    )
+    assert result.returncode == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    failed = [line for line in result.stderr.splitlines() if "FAILED" in line]
+    assert len(failed) == 1, result.stderr
+    assert "the plant (uvms_plant) exited with code 1" in failed[0], failed[0]
+    assert "aborted: diverged: |v| = " in failed[0], failed[0]
+
+    bag = out / "proposed_c1" / "bag"
+    assert (bag / "metadata.yaml").is_file()  # closed by the recorder, not rebuilt
+    messages = read_messages(bag, ["/diagnostics", "odometry"])
+    errors = [
+        status.message
+        for _, array in messages.by_topic["/diagnostics"]
+        for status in array.status
+        if status.name == "uvms_plant" and int(status.level) == ERROR
+    ]
+    assert errors and errors[-1].startswith("aborted: diverged: |v| = "), errors
+    speeds = [
+        np.linalg.norm([m.twist.twist.linear.x, m.twist.twist.linear.y, m.twist.twist.linear.z])
+        for _, m in messages.by_topic["odometry"]
+    ]
+    assert speeds and max(speeds) <= 20.0  # max_linear_speed_m_s: no runaway state recorded
+    record, extras = read_run(bag)
+    assert record.t.size >= 1 and extras["scenario_name"] == "short_arc"
+    assert not (out / "proposed_c1" / "metrics.json").exists()
