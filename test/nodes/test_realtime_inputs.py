@@ -4,10 +4,15 @@ A stand-in for two drivers publishes odometry at 50 Hz stamped 20 ms before it i
 DVL/EKF delay) and joint states at 100 Hz with stamps of their own; the planner and controller
 step on their own timers with the newest inputs (no stamp pairing), put out commands every control
 period, report the inputs' ages, and refuse NaN and stamps far ahead without ever latching.
+
+On sim time (use_sim_time, /clock from the test), a backward jump of /clock (a new run, a replay
+restarted) resets both nodes: they take the new run's inputs instead of refusing them as older
+than the ones they hold, and start again from them.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -16,11 +21,25 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from msg_defs.convert import state_to_messages, tau_from_messages
-from msg_defs.topics import JOINT_STATES, ODOMETRY
+from msg_defs.convert import (
+    clock_msg,
+    reference_to_messages,
+    state_to_messages,
+    tau_from_messages,
+)
+from msg_defs.topics import (
+    CLOCK,
+    EE_REFERENCE,
+    JOINT_REFERENCE,
+    JOINT_STATES,
+    ODOMETRY,
+    VEHICLE_REFERENCE,
+)
 from uvms_controller.node import ControllerNode
+from uvms_model.paths import ros_parameters
 from uvms_model.scenario import load_scenario, scenario_path
 from uvms_planner.node import PlannerNode
+from uvms_planner.parameters import planner_from_parameters
 from uvms_ros import diagnostics as diag
 from uvms_ros.endpoints import publisher
 
@@ -31,6 +50,7 @@ JOINTS = SCENARIO.description.arm_joints
 REALTIME = [
     Parameter("mode", value="realtime"),
     Parameter("realtime_priority", value=0),
+    Parameter("cpu_affinity", value="all"),
     Parameter("odometry_timeout_s", value=1.0),
     Parameter("joint_states_timeout_s", value=1.0),
 ]
@@ -167,3 +187,96 @@ def test_nan_and_far_ahead_stamps_are_refused_counted_and_never_latch(
     for name in ("controller/wrench", "controller/joint_effort", "planner/ee_reference"):
         for msg in listener.messages[name]:
             assert all(math.isfinite(v) for v in message_numbers(msg)), name
+
+
+class SimDrivers(Node):
+    """A simulation driven by the test: /clock in steps of 10 ms every 10 ms of wall time from
+    ``t_s``, and odometry + joint states of ``state`` stamped 5 ms before it (with a
+    ``reference``, the planner's three references too, stamped alike). Setting ``t_s`` back is a
+    backward jump of /clock."""
+
+    def __init__(self, t_s: float, state: Any, reference: Any = None, **kwargs: Any):
+        super().__init__("test_sim_drivers", **kwargs)
+        self.t_s, self.state, self.reference = t_s, state, reference
+        self._clock_pub = publisher(self, CLOCK)
+        topics = (ODOMETRY, JOINT_STATES, VEHICLE_REFERENCE, JOINT_REFERENCE, EE_REFERENCE)
+        self._pubs = [publisher(self, topic) for topic in topics]
+        self.create_timer(0.01, self._tick)
+
+    def _tick(self) -> None:
+        self.t_s += 0.01
+        self._clock_pub.publish(clock_msg(self.t_s))
+        stamp = self.t_s - 0.005
+        messages = state_to_messages(self.state, JOINTS, stamp)
+        if self.reference is not None:
+            messages += reference_to_messages(self.reference, JOINTS, stamp)
+        for pub, msg in zip(self._pubs, messages, strict=False):
+            pub.publish(msg)
+
+
+SIM_TIME = Parameter("use_sim_time", value=True)
+RUN_1_S = 10.0  # /clock of the first run; the second starts at 0 [s]
+MOVED = dataclasses.replace(
+    SCENARIO.initial_state, p=SCENARIO.initial_state.p + np.array([1.0, 0.0, 0.0])
+)
+OUT_OF_ORDER = "odometry_refused_stamp_older_than_the_latest"  # uvms_ros.inputs.OUT_OF_ORDER
+
+
+def stamp_s(msg: Any) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def test_a_backward_jump_of_the_clock_restarts_the_realtime_planner(ros: Any) -> None:
+    """After /clock goes back (a new run, here with the vehicle 1 m further north), the planner
+    takes the new run's states, not refusing them as older than the one it holds, and starts
+    its path again at the first: its vehicle reference starts where the vehicle now is."""
+    listener = ros.listen("planner/vehicle_reference")
+    ros.add(PlannerNode(context=ros.context, parameter_overrides=[*REALTIME, SIM_TIME]))
+    drivers = ros.add(SimDrivers(RUN_1_S, SCENARIO.initial_state, context=ros.context))
+
+    def references(run_2: bool) -> list[np.ndarray]:
+        return [
+            np.array([m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.position.z])
+            for m in listener.messages["planner/vehicle_reference"]
+            if (stamp_s(m) < RUN_1_S) == run_2
+        ]
+
+    ros.spin_until(lambda: len(references(run_2=False)) >= 5, 30.0, "run 1's references")
+    assert np.linalg.norm(references(run_2=False)[0] - SCENARIO.initial_state.p) < 0.05
+    drivers.t_s, drivers.state = 0.0, MOVED  # the clock jumps back: a new run starts at t = 0
+    ros.spin_until(
+        lambda: any(np.linalg.norm(p - MOVED.p) < 0.05 for p in references(run_2=True)),
+        30.0,
+        "a reference of run 2 at the moved vehicle",
+    )
+    assert int(values(listener, "uvms_planner").get(OUT_OF_ORDER, 0)) == 0
+
+
+def test_a_backward_jump_of_the_clock_restarts_the_realtime_controller(ros: Any) -> None:
+    """After /clock goes back (a new run, the vehicle 1 m from the reference it is given), the
+    controller takes the new run's inputs instead of refusing them as older than the ones it
+    holds: its position error goes from zero (run 1: the vehicle on its reference) to 1 m."""
+    planner = planner_from_parameters(SCENARIO, ros_parameters("uvms_planner"))
+    reference = planner.update(0.0, SCENARIO.initial_state).reference
+    listener = ros.listen("controller/internals")
+    ros.add(ControllerNode(context=ros.context, parameter_overrides=[*CONTROLLER, SIM_TIME]))
+    drivers = ros.add(SimDrivers(RUN_1_S, SCENARIO.initial_state, reference, context=ros.context))
+
+    def position_errors(run_2: bool) -> list[float]:
+        """|e[0:3]| of each valid step of a run [m]."""
+        errors = []
+        for msg in listener.messages["controller/internals"]:
+            named = dict(zip(msg.name, msg.position, strict=True))
+            if named["valid"] == 1.0 and (stamp_s(msg) < RUN_1_S) == run_2:
+                errors.append(float(np.linalg.norm([named[f"e[{i}]"] for i in range(3)])))
+        return errors
+
+    ros.spin_until(lambda: len(position_errors(run_2=False)) >= 5, 30.0, "run 1's steps")
+    assert max(position_errors(run_2=False)) < 0.05
+    drivers.t_s, drivers.state = 0.0, MOVED  # the clock jumps back: a new run starts at t = 0
+    ros.spin_until(
+        lambda: any(abs(e - 1.0) < 0.05 for e in position_errors(run_2=True)),
+        30.0,
+        "a step of run 2 with the vehicle 1 m off",
+    )
+    assert int(values(listener, "uvms_controller").get(OUT_OF_ORDER, 0)) == 0
