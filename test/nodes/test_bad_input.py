@@ -4,6 +4,7 @@ reaches an output; no node publishes NaN."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -203,10 +204,9 @@ def test_nan_command_to_the_plant_is_rejected_and_never_integrated(ros: Any) -> 
     )
 
 
-def test_a_forged_state_far_ahead_is_refused_and_never_latches_the_lockstep_planner(
-    ros: Any,
-) -> None:
-    """Issue 11: one state stamped 1000 s ahead used to make the planner ignore every true one."""
+def lockstep_planner(ros: Any) -> tuple[Any, Feeder, Callable[[float], list[tuple[str, Any]]]]:
+    """A lockstep planner heard on planner/ee_reference, a feeder it hears, and state(t): the
+    (topic, message) pairs of paper_arc's initial state stamped t."""
     scenario = load_scenario(scenario_path("paper_arc"))
     joints = scenario.description.arm_joints
     listener = ros.listen("planner/ee_reference")
@@ -214,14 +214,21 @@ def test_a_forged_state_far_ahead_is_refused_and_never_latches_the_lockstep_plan
     feeder = ros.add(Feeder(context=ros.context))
     ros.spin_until(lambda: feeder.ready(1), 10.0, "the planner to subscribe")
 
+    def state(t: float) -> list[tuple[str, Any]]:
+        messages = state_to_messages(scenario.initial_state, joints, t)
+        return list(zip((ODOMETRY.name, JOINT_STATES.name), messages, strict=True))
+
+    return listener, feeder, state
+
+
+def test_a_forged_state_far_ahead_is_refused_and_never_latches_the_lockstep_planner(
+    ros: Any,
+) -> None:
+    """Issue 11: one state stamped 1000 s ahead used to make the planner ignore every true one."""
+    listener, feeder, state = lockstep_planner(ros)
+
     def send(t: float) -> None:
-        feeder.send(
-            *zip(
-                (ODOMETRY.name, JOINT_STATES.name),
-                state_to_messages(scenario.initial_state, joints, t),
-                strict=True,
-            )
-        )
+        feeder.send(*state(t))
 
     send(0.0)
     ros.spin_until(lambda: len(listener.by_stamp("planner/ee_reference")) == 1, 5.0, "step 0")
@@ -234,6 +241,30 @@ def test_a_forged_state_far_ahead_is_refused_and_never_latches_the_lockstep_plan
     ros.spin_until(lambda: reported(listener, "uvms_planner", both), 5.0, "the refusals")
     report = diag.status_values(listener.last_status("uvms_planner"))
     assert "ahead" in report[diag.LAST_REJECTION]
+
+
+def test_the_lockstep_planner_counts_every_state_half_that_never_found_its_partner(
+    ros: Any,
+) -> None:
+    """A lone odometry or joint_states (its partner lost) waits in the planner's join until a
+    newer state completes; then it is dropped and counted (incomplete_stamps), never answered."""
+    listener, feeder, state = lockstep_planner(ros)
+
+    def answered() -> list[int]:
+        return sorted(listener.by_stamp("planner/ee_reference"))
+
+    feeder.send(*state(0.0))
+    ros.spin_until(lambda: len(answered()) == 1, 5.0, "step 0 answered")
+    feeder.send(state(0.01)[0])  # a lone odometry: its joint_states is lost
+    feeder.send(state(0.02)[1])  # a lone joint_states
+    feeder.send(*state(0.03))
+    ros.spin_until(lambda: len(answered()) == 2, 5.0, "step 3 answered")
+    ros.spin_until(
+        lambda: reported(listener, "uvms_planner", {diag.INCOMPLETE_STAMPS: "2"}),
+        5.0,
+        "incomplete_stamps 2 reported",
+    )
+    assert answered() == [0, 3 * 10**7]
 
 
 def controller_inputs(scenario: Any, planner: Any, t: float) -> list[tuple[str, Any]]:
