@@ -26,7 +26,7 @@ from pathlib import Path
 import pytest
 
 from uvms_analysis.bag import read_messages
-from uvms_bringup import isolation
+from uvms_bringup import cli, isolation, runner
 from uvms_bringup.domains import DomainLease, graph_environment
 
 # A node that publishes a string 10 times a second; "ready" once its participant is up.
@@ -126,6 +126,37 @@ def bound_sockets(env: dict[str, str]) -> list[tuple[str, int]]:
     """The UDP sockets of a node started with ``env``, once its participant is up."""
     with publisher_process(env) as process:
         return udp_sockets(process.pid)
+
+
+@pytest.mark.parametrize("seeds", [(), ("--seeds", "1")], ids=["cases", "seeds"])
+@pytest.mark.parametrize("network", isolation.NETWORKS)
+def test_uvms_run_network_reaches_the_environment_the_runner_starts_its_nodes_with(
+    tmp_path, monkeypatch, network, seeds
+):
+    """`uvms run --network ...` (and with --seeds) from the command line to the environment of
+    the nodes (runner._Run.env): no node is started, no DDS participant made (a run on the
+    external network would bind the external interfaces)."""
+    envs = []
+
+    def execute(run):
+        envs.append(dict(run.env))
+        return runner.RunOutcome(run.spec.case, run.spec.run_dir, error="stopped by the test")
+
+    monkeypatch.setattr(runner._Run, "execute", execute)
+    monkeypatch.setenv(isolation.NETWORK_VARIABLE, isolation.HOST)  # restored after the test
+    args = ["run", "--scenario", "paper_arc", "--case", "proposed_c1", "--network", network]
+    code = cli.main([*args, "--out", str(tmp_path / "out"), *seeds])
+    assert code == runner.EXIT_FAILED  # the stand-in's error
+    (env,) = envs
+    assert env[isolation.NETWORK_VARIABLE] == network
+    assert env[isolation.DISCOVERY_RANGE_VARIABLE] == "SUBNET"
+    # this test process runs on the host profile (test/conftest.py): external must drop it
+    assert os.environ[isolation.PROFILES_VARIABLE] == str(isolation.host_only_profile())
+    profile = env.get(isolation.PROFILES_VARIABLE)
+    if network == isolation.HOST:
+        assert profile == str(isolation.host_only_profile())
+    else:
+        assert profile is None
 
 
 def test_a_node_on_the_host_network_binds_loopback_only(tmp_path):
