@@ -25,7 +25,9 @@ thread, a process or on another machine with the same packages, except the wall-
 (WALL_CLOCK_METRICS). A failed seed does not stop the others: it is reported (seed and error)
 and counted in the summary, and the exit code is 1. Ctrl-C stops the running seeds' nodes in
 order (as ``uvms run`` does), starts no more seeds, writes the summary of the finished ones and
-exits with 130.
+exits with 130. A summary file that cannot be written (a full disk) fails the campaign (exit 1)
+with one line naming it (uvms_bringup.runner.write_file: no half-written file is left); the
+seeds' folders are kept and said so.
 """
 
 from __future__ import annotations
@@ -48,9 +50,11 @@ from uvms_bringup.runner import (
     RunOutcome,
     RunSpec,
     checked_scenario,
+    os_problem,
     run_one,
     stop_on_signals,
     to_json,
+    write_file,
 )
 
 VARIATIONS_DIR: Final = "variations"
@@ -183,7 +187,7 @@ def run_library(
     metrics = {k: v for k, v in result.metrics.items() if k != "internals_names"}
     metrics["mode"] = "library"
     spec.run_dir.mkdir(parents=True, exist_ok=True)
-    (spec.run_dir / "metrics.json").write_text(to_json(metrics))
+    write_file(spec.run_dir / "metrics.json", to_json(metrics))
     return RunOutcome(spec.case, spec.run_dir, metrics=metrics)
 
 
@@ -381,27 +385,47 @@ def run_monte_carlo(
         results[seed].outcome = outcome
 
     summary = monte_carlo_summary(name, str(path), case, mode, list(results.values()), via)
-    (out / "summary.json").write_text(to_json(summary))
-    (out / "summary.md").write_text(summary_table(summary))
     ok_metrics = [r.outcome.metrics for r in results.values() if _ok(r)]
-    if ok_metrics:
-        from uvms_analysis.summary import plot_histograms
-
-        title = f"{name}, {case}, seeds {chosen[0]}..{chosen[-1]}"
-        plot_histograms([_summarized(m) for m in ok_metrics], out, title)
-    print(
-        f"monte carlo: {summary['completed']} of {seeds} seeds ok, {len(summary['failed'])} "
-        f"failed, {len(summary['interrupted']) + len(summary['not_run'])} interrupted or not "
-        f"run -> {out / 'summary.md'}",
-        file=stream,
-    )
+    title = f"{name}, {case}, seeds {chosen[0]}..{chosen[-1]}"
+    try:
+        _write_summary(out, summary, [_summarized(m) for m in ok_metrics], title)
+    except OSError as error:  # a full disk: the seeds' own folders hold what they wrote
+        written = False
+        print(
+            f"uvms run: FAILED {os_problem(error)}; each seed's results are kept in "
+            f"{out / 'seed_*'}",
+            file=stream,
+        )
+    else:
+        written = True
+        print(
+            f"monte carlo: {summary['completed']} of {seeds} seeds ok, "
+            f"{len(summary['failed'])} failed, "
+            f"{len(summary['interrupted']) + len(summary['not_run'])} interrupted or not "
+            f"run -> {out / 'summary.md'}",
+            file=stream,
+        )
     for failure in summary["failed"]:
         first = (failure["error"] or "").splitlines()[0]
         print(f"uvms run: FAILED seed {failure['seed']}: {first}", file=stream)
     stream.flush()
     if stop.is_set() or summary["interrupted"]:
         return EXIT_INTERRUPTED
-    return EXIT_FAILED if summary["failed"] or summary["completed"] < seeds else 0
+    failed = not written or summary["failed"] or summary["completed"] < seeds
+    return EXIT_FAILED if failed else 0
+
+
+def _write_summary(
+    out: Path, summary: dict[str, Any], ok_metrics: list[dict[str, Any]], title: str
+) -> None:
+    """summary.json, summary.md and (with a seed that succeeded) histograms.png; an OSError
+    names the file, a half-written one removed (runner.write_file)."""
+    write_file(out / "summary.json", to_json(summary))
+    write_file(out / "summary.md", summary_table(summary))
+    if ok_metrics:
+        from uvms_analysis.summary import plot_histograms
+
+        plot_histograms(ok_metrics, out, title)
 
 
 def _run_here(

@@ -351,7 +351,7 @@ class _Run:
         except RunError as error:
             outcome.error = str(error)
         except OSError as error:  # one of the runner's own files (a full disk, a lost folder)
-            outcome.error = f"{spec.case}: {_os_problem(error)}"
+            outcome.error = f"{spec.case}: {os_problem(error)}"
         finally:
             outcome.warnings += self._stop_all()
             if self.monitor is not None:
@@ -400,7 +400,7 @@ class _Run:
             write_file(spec.run_dir / "metrics.json", to_json(outcome.metrics))
         except OSError as error:
             outcome.error = (
-                f"{spec.case}: {_os_problem(error)}; the run "
+                f"{spec.case}: {os_problem(error)}; the run "
                 f"is complete in its bag {bag} (`uvms analyse {bag}` writes the metrics)"
             )
         if failure is not None and outcome.error is None:
@@ -607,7 +607,7 @@ def _cannot_write(path: Path, error: OSError) -> str:
     return f"cannot write {path}: {error.strerror or error}"
 
 
-def _os_problem(error: OSError) -> str:
+def os_problem(error: OSError) -> str:
     """One line of an OSError of the runner's own files (the file, when it is known)."""
     return _cannot_write(Path(error.filename), error) if error.filename else str(error)
 
@@ -741,7 +741,7 @@ def run_cases(
         try:
             write_file(target, to_json(comparison))
         except OSError as error:
-            print(f"uvms run: FAILED {_os_problem(error)}", file=stream)
+            print(f"uvms run: FAILED {os_problem(error)}", file=stream)
             failed = True
         else:
             print(f"comparison: {target}", file=stream)

@@ -168,3 +168,31 @@ def test_comparison_json_on_a_full_disk_exits_1_with_one_line(
     (failed,) = [line for line in stream.getvalue().splitlines() if "FAILED" in line]
     assert failed == f"uvms run: FAILED cannot write {spec.out / 'comparison.json'}: {NO_SPACE}"
     assert not (spec.out / "comparison.json").exists()
+
+
+@pytest.mark.parametrize("name", ["summary.json", "summary.md"])
+def test_a_monte_carlo_summary_on_a_full_disk_exits_1_with_one_line(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, name: str
+) -> None:
+    """`uvms run --seeds`: the seeds ran (their folders are kept and named), the summary cannot
+    be written: one line naming the file, exit 1, no half-written file."""
+    from uvms_bringup import monte_carlo
+
+    def finished(seed_spec: RunSpec, *args: Any) -> runner.RunOutcome:
+        metrics = {"steps": 201, "ee_position_error_rms_m": 0.01}
+        return runner.RunOutcome(seed_spec.case, seed_spec.run_dir, metrics=metrics)
+
+    monkeypatch.setattr(monte_carlo, "run_one", finished)
+    monkeypatch.setattr("uvms_analysis.summary.plot_histograms", lambda *args: None)
+    full_disk(monkeypatch, name)
+    out, stream = tmp_path / "mc", io.StringIO()
+    code = monte_carlo.run_monte_carlo("paper_arc", CASE, 2, out, stream=stream)
+    assert code == runner.EXIT_FAILED
+    lines = stream.getvalue().splitlines()
+    (failed,) = [line for line in lines if "FAILED" in line]
+    assert failed == (
+        f"uvms run: FAILED cannot write {out / name}: {NO_SPACE}; "
+        f"each seed's results are kept in {out / 'seed_*'}"
+    )
+    assert not (out / name).exists()  # not the half written
+    assert not any(line.startswith("monte carlo: 2 of 2") for line in lines)
