@@ -57,8 +57,9 @@ gap: a 1 s run of two at a time on 2 busy cores kept 42 and 17 of its 101 steps)
 and controller get SIGINT, then the recorder (which drains its queues and closes the bag); a
 process still alive after the grace period gets SIGTERM, then SIGKILL. A node that exits
 earlier, a plant that aborts, a timeout or Ctrl-C stops everything the same way, and the run
-fails with the node's name and its last log lines; the bag stays readable (a killed recorder's
-bag is rebuilt from its complete chunks, uvms_analysis.salvage.recover_bag).
+fails with the node's name and its last ERROR (a plant's "aborted: diverged: ...") on one line,
+then its last log lines; the bag stays readable (a killed recorder's bag is rebuilt from its
+complete chunks, uvms_analysis.salvage.recover_bag).
 
 The runner's own files (logs/runner.log, parameters.yaml, metrics.json, comparison.json) on a
 full disk or a lost folder: the run fails (exit 1) with one line naming the file, after the nodes
@@ -289,11 +290,16 @@ class _Run:
                 raise RunError(self.died_message(process))
 
     def died_message(self, process: NodeProcess) -> str:
+        """The node, how it ended and its last ERROR (the reason, as a plant's "aborted:
+        diverged: ...") on the first line; then its last log lines."""
         t = self.monitor.sim_time if self.monitor is not None else 0.0
-        lines = "\n".join(f"    {line}" for line in process.tail()) or "    (no output)"
+        tail = process.tail()
+        errors = [line.split("]: ", 1)[-1] for line in tail if line.startswith("[ERROR]")]
+        reason = f": {errors[-1]}" if errors else ""
+        lines = "\n".join(f"    {line}" for line in tail) or "    (no output)"
         return (
             f"{self.spec.case}: the {process.role} ({process.name}) "
-            f"{describe_exit(process.returncode)} at t = {t:.2f} s; its last log lines "
+            f"{describe_exit(process.returncode)} at t = {t:.2f} s{reason}; its last log lines "
             f"({process.log_path}):\n{lines}"
         )
 
@@ -370,7 +376,7 @@ class _Run:
         except RunError as error:
             outcome.error = str(error)
         except OSError as error:  # one of the runner's own files (a full disk, a lost folder)
-            outcome.error = f"{spec.case}: {_os_problem(error)}"
+            outcome.error = f"{spec.case}: {os_problem(error)}"
         finally:
             outcome.warnings += self.warnings + self._stop_all()
             if self.monitor is not None:
@@ -419,7 +425,7 @@ class _Run:
             write_file(spec.run_dir / "metrics.json", to_json(outcome.metrics))
         except OSError as error:
             outcome.error = (
-                f"{spec.case}: {_os_problem(error)}; the run "
+                f"{spec.case}: {os_problem(error)}; the run "
                 f"is complete in its bag {bag} (`uvms analyse {bag}` writes the metrics)"
             )
         if failure is not None and outcome.error is None:
@@ -666,7 +672,7 @@ def _cannot_write(path: Path, error: OSError) -> str:
     return f"cannot write {path}: {error.strerror or error}"
 
 
-def _os_problem(error: OSError) -> str:
+def os_problem(error: OSError) -> str:
     """One line of an OSError of the runner's own files (the file, when it is known)."""
     return _cannot_write(Path(error.filename), error) if error.filename else str(error)
 
@@ -800,7 +806,7 @@ def run_cases(
         try:
             write_file(target, to_json(comparison))
         except OSError as error:
-            print(f"uvms run: FAILED {_os_problem(error)}", file=stream)
+            print(f"uvms run: FAILED {os_problem(error)}", file=stream)
             failed = True
         else:
             print(f"comparison: {target}", file=stream)
