@@ -71,7 +71,7 @@ class FilteredDifferentiator:
 
 def boundary_layer(s: np.ndarray, phi: np.ndarray) -> np.ndarray:
     """sat(s/Φ) component-wise (MATH.md 3.2): s/Φ inside the layer, sign(s) outside."""
-    return np.clip(s / phi, -1.0, 1.0)
+    return np.minimum(np.maximum(s / phi, -1.0), 1.0)  # np.clip, without its wrapper
 
 
 class Controller(ABC):
@@ -115,7 +115,7 @@ class Controller(ABC):
         if not (np.all(np.isfinite(tau)) and np.all(np.isfinite(sliding))):
             return self._invalid()
         saturated = np.abs(tau) > self.tau_limit
-        tau = np.clip(tau, -self.tau_limit, self.tau_limit)
+        tau = np.minimum(np.maximum(tau, -self.tau_limit), self.tau_limit)
         return ControlOutput(tau, sliding, error, saturated, True)
 
     def _invalid(self) -> ControlOutput:

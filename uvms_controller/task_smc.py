@@ -153,7 +153,8 @@ class TaskSpaceSmc(Controller):
         ee = self._kinematics.evaluate(q_pin, zeta)
         e = np.concatenate([reference.p_d - ee.p, orientation_error(ee.R, reference.R_d)])
         e_dot = reference.v_d - ee.twist
-        self._e_int = np.clip(self._e_int + e * dt, -g.integral_limit, g.integral_limit)
+        limit = g.integral_limit
+        self._e_int = np.minimum(np.maximum(self._e_int + e * dt, -limit), limit)
         s = e_dot + g.k_p * e + g.k_i * self._e_int
         a_c = self._v_d_rate.update(reference.v_d) + g.k_p * e_dot + g.k_i * e
 
@@ -169,7 +170,7 @@ class TaskSpaceSmc(Controller):
 
         zeta_err = reference.zeta_r - zeta
         lim = g.null_integral_limit
-        self._null_int = np.clip(self._null_int + zeta_err * dt, -lim, lim)
+        self._null_int = np.minimum(np.maximum(self._null_int + zeta_err * dt, -lim), lim)
         zeta_r_dot = self._zeta_r_rate.update(reference.zeta_r)
         accel_0 = (
             zeta_r_dot

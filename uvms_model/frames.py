@@ -318,6 +318,9 @@ def orientation_error(R: ArrayLike, R_d: ArrayLike) -> NDArray[np.float64]:
     R_d = _matrices(R_d, "R_d", "orientation_error")
     # Σ_i (R e_i) × (R_d e_i) = vee(R_d Rᵀ − R R_dᵀ): one product instead of three crosses.
     A = R_d @ np.swapaxes(R, -1, -2)
+    if A.shape == (3, 3):  # one pair (the per-step case): the same numbers without np.stack
+        (_, a01, a02), (a10, _, a12), (a20, a21, _) = A.tolist()
+        return np.array((0.5 * (a21 - a12), 0.5 * (a02 - a20), 0.5 * (a10 - a01)))
     return 0.5 * np.stack(
         (A[..., 2, 1] - A[..., 1, 2], A[..., 0, 2] - A[..., 2, 0], A[..., 1, 0] - A[..., 0, 1]),
         axis=-1,

@@ -27,6 +27,7 @@ cannot produce.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Final
@@ -203,7 +204,7 @@ def led_pitch(rpy: np.ndarray, omega_body: np.ndarray, lead_s: float) -> float:
     extension, docs/math.md), θ̇ = q cos φ − r sin φ from the ZYX Euler rates of the body rates
     ω = [p, q, r] (FSD) [rad/s]; T = 0 gives θ itself."""
     roll, pitch = float(rpy[0]), float(rpy[1])
-    pitch_rate = float(omega_body[1]) * np.cos(roll) - float(omega_body[2]) * np.sin(roll)
+    pitch_rate = float(omega_body[1]) * math.cos(roll) - float(omega_body[2]) * math.sin(roll)
     return pitch + lead_s * pitch_rate
 
 
@@ -211,8 +212,8 @@ def pitch_guard(predicted_pitch: float, on_deg: float, band_deg: float) -> float
     """The pitch guard's floor g ∈ [0, 1] of α_VA (our extension, docs/math.md): 0 while the
     predicted pitch |θ + T_g θ̇| [rad] is below on_deg [deg], 1 from on_deg + band_deg on
     (band_deg > 0), linear between."""
-    angle = abs(float(np.degrees(predicted_pitch)))
-    return float(np.clip((angle - on_deg) / band_deg, 0.0, 1.0))
+    angle = abs(math.degrees(predicted_pitch))
+    return min(max((angle - on_deg) / band_deg, 0.0), 1.0)
 
 
 class TaskPriorityPlanner:
@@ -235,6 +236,7 @@ class TaskPriorityPlanner:
         # ζ = S ζ_a: the vehicle moves only along the directions its thrusters span.
         self._actuated = ActuatedSubspace.from_allocation(description.thruster_matrix, n)
         self._full_rank = self._actuated.S.shape[1] == self.nv
+        self._identity = np.eye(self.nv)
         self._wpse_weights = np.r_[np.full(6, config.wpse_vehicle_weight), np.ones(n)]
         self._limits = np.r_[
             np.full(3, config.max_vehicle_linear),
@@ -372,7 +374,7 @@ class TaskPriorityPlanner:
                 q, q_dot, self.description.q_min, self.description.q_max, c.jl_rate_band
             ) * coordination_weights(beta, self.description.n_joints, c.epsilon_w)
             J_w = self._inverse(J, weights)
-            null = np.eye(self.nv) - J_w @ J
+            null = self._identity - J_w @ J
             jl = self.joint_limit_task
             va = self.pitch_task
             sigma_jl, sigma_va = jl.error(eta, q), va.error(eta, q)

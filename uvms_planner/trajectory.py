@@ -61,22 +61,30 @@ class TrajectorySample:
     omega_dot: np.ndarray
 
 
-def time_law(kind: str, t: np.ndarray, duration: float) -> tuple[np.ndarray, ...]:
+def time_law(kind: str, t: Any, duration: float) -> tuple[Any, Any, Any]:
     """Path parameter s(t) ∈ [0, 1] and its time derivatives ṡ, s̈, each of the shape of t.
 
     cubic: s = 3τ² - 2τ³; quintic: s = 10τ³ - 15τ⁴ + 6τ⁵, τ = t / T clipped to [0, 1]; ṡ = s̈ = 0
-    outside [0, T].
+    outside [0, T]. t: an array, or a float (one sample: floats out, the same numbers; the
+    quintic τ³ to an ulp, numpy's array power rounding otherwise than libm's).
     """
-    tau = np.clip(t / duration, 0.0, 1.0)
-    inside = (t >= 0.0) & (t <= duration)
+    one = isinstance(t, float)
+    if one:
+        tau = min(max(t / duration, 0.0), 1.0)
+    else:
+        tau = np.minimum(np.maximum(t / duration, 0.0), 1.0)
     if kind == "cubic":
-        s = tau**2 * (3.0 - 2.0 * tau)
+        s = tau * tau * (3.0 - 2.0 * tau)
         s_dot = 6.0 * tau * (1.0 - tau) / duration
         s_ddot = (6.0 - 12.0 * tau) / duration**2
     else:
-        s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
-        s_dot = 30.0 * tau**2 * (1.0 - tau) ** 2 / duration
+        s = tau**3 * (10.0 - 15.0 * tau + 6.0 * (tau * tau))
+        s_dot = 30.0 * (tau * tau) * ((1.0 - tau) * (1.0 - tau)) / duration
         s_ddot = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / duration**2
+    if one:
+        inside = 0.0 <= t <= duration
+        return s, s_dot if inside else 0.0, s_ddot if inside else 0.0
+    inside = (t >= 0.0) & (t <= duration)
     return s, np.where(inside, s_dot, 0.0), np.where(inside, s_ddot, 0.0)
 
 
@@ -97,9 +105,11 @@ class Trajectory(ABC):
         )
 
 
-def _held_orientation(R0: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    zeros = np.zeros((n, 3))
-    return np.broadcast_to(R0, (n, 3, 3)).copy(), zeros, zeros.copy()
+def _held_orientation(
+    R0: np.ndarray, batch: tuple[int, ...]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    zeros = np.zeros((*batch, 3))
+    return np.broadcast_to(R0, (*batch, 3, 3)).copy(), zeros, zeros.copy()
 
 
 def _along_path(
@@ -111,10 +121,38 @@ def _along_path(
     R0: np.ndarray,
 ) -> TrajectorySample:
     """The sample of a path p(s) (N, 3) under the time law: ṗ = p' ṡ, p̈ = p'' ṡ² + p' s̈, the
-    orientation held at R0; s_dot, s_ddot (N, 1)."""
+    orientation held at R0; s_dot, s_ddot (N, 1). One sample: p (3,), s_dot and s_ddot floats."""
     return TrajectorySample(
-        p, dp_ds * s_dot, d2p_ds2 * s_dot**2 + dp_ds * s_ddot, *_held_orientation(R0, len(p))
+        p,
+        dp_ds * s_dot,
+        d2p_ds2 * (s_dot * s_dot) + dp_ds * s_ddot,
+        *_held_orientation(R0, p.shape[:-1]),
     )
+
+
+class _HeldOrientationPath(Trajectory):
+    """A path p(s) under the time law with the orientation held at R0 (arc, circle, helix): one
+    formula, :meth:`_path`, for a batch (s (N, 1)) and for one sample (s a float, no arrays of
+    one element in between)."""
+
+    duration: float
+    R0: np.ndarray
+    law: str
+
+    @abstractmethod
+    def _path(self, s: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """p(s), p'(s), p''(s): (N, 3) each for s (N, 1), (3,) each for a float s."""
+
+    def sample_many(self, ts: np.ndarray) -> TrajectorySample:
+        """Samples at times ts (N,) [s] -> fields (N, 3) and R (N, 3, 3)."""
+        ts = np.asarray(ts, dtype=float)
+        s, s_dot, s_ddot = (x[:, None] for x in time_law(self.law, ts, self.duration))
+        return _along_path(*self._path(s), s_dot, s_ddot, self.R0)
+
+    def sample(self, t: float) -> TrajectorySample:
+        """Sample at one time t [s] -> fields (3,) and R (3, 3)."""
+        s, s_dot, s_ddot = time_law(self.law, float(t), self.duration)
+        return _along_path(*self._path(s), s_dot, s_ddot, self.R0)
 
 
 def _slerp(
@@ -132,7 +170,7 @@ def _slerp(
 
 
 @dataclass(frozen=True, eq=False)
-class ArcTrajectory(Trajectory):
+class ArcTrajectory(_HeldOrientationPath):
     """Circle arc start -> end about centre (3,) [m], orientation held at R0 (MATH §7.1).
 
     Plane basis u = (A - c)/|A - c|, v = n̂ × u with n̂ ∥ (A - c) × (B - c); p(s) = c + r(s)
@@ -159,20 +197,18 @@ class ArcTrajectory(Trajectory):
         object.__setattr__(self, "_v", np.cross(normal / np.linalg.norm(normal), u))
         object.__setattr__(self, "_radii", (float(np.linalg.norm(a)), float(np.linalg.norm(b))))
 
-    def sample_many(self, ts: np.ndarray) -> TrajectorySample:
-        """Samples at times ts (N,) [s] -> fields (N, 3) and R (N, 3, 3)."""
-        ts = np.asarray(ts, dtype=float)
-        s, s_dot, s_ddot = (x[:, None] for x in time_law(self.law, ts, self.duration))
+    def _path(self, s: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         r_start, r_end = self._radii
         phase = s * self.angle
         radius = (1.0 - s) * r_start + s * r_end
         radius_rate = r_end - r_start
-        radial = np.cos(phase) * self._u + np.sin(phase) * self._v
-        tangent = -np.sin(phase) * self._u + np.cos(phase) * self._v
+        cos, sin = np.cos(phase), np.sin(phase)
+        radial = cos * self._u + sin * self._v
+        tangent = -sin * self._u + cos * self._v
         p = self.centre + radius * radial
         dp_ds = radius_rate * radial + radius * self.angle * tangent
         d2p_ds2 = 2.0 * radius_rate * self.angle * tangent - radius * self.angle**2 * radial
-        return _along_path(p, dp_ds, d2p_ds2, s_dot, s_ddot, self.R0)
+        return p, dp_ds, d2p_ds2
 
 
 @dataclass(frozen=True, eq=False)
@@ -193,7 +229,7 @@ class LineTrajectory(Trajectory):
         s, s_dot, s_ddot = time_law(self.law, ts, self.duration)
         chord = self.end - self.start
         if self.R1 is None:
-            orientation = _held_orientation(self.R0, len(ts))
+            orientation = _held_orientation(self.R0, ts.shape)
         else:
             turn = Rotation.from_matrix(self.R0.T @ self.R1).as_rotvec()
             orientation = _slerp(self.R0, turn, s, s_dot, s_ddot)
@@ -206,7 +242,7 @@ class LineTrajectory(Trajectory):
 
 
 @dataclass(frozen=True, eq=False)
-class HelixTrajectory(Trajectory):
+class HelixTrajectory(_HeldOrientationPath):
     """Helix (a circle for rise 0) from start (3,) [m] about the unit axis (3,) through centre
     (3,) [m], sweeping angle [rad] while rising by rise [m] along the axis; orientation held at R0.
     """
@@ -234,17 +270,15 @@ class HelixTrajectory(Trajectory):
         object.__setattr__(self, "_u", radial / radius)
         object.__setattr__(self, "_v", np.cross(self.axis, radial / radius))
 
-    def sample_many(self, ts: np.ndarray) -> TrajectorySample:
-        """Samples at times ts (N,) [s] -> fields (N, 3) and R (N, 3, 3)."""
-        ts = np.asarray(ts, dtype=float)
-        s, s_dot, s_ddot = (x[:, None] for x in time_law(self.law, ts, self.duration))
+    def _path(self, s: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         phase = s * self.angle
-        radial = np.cos(phase) * self._u + np.sin(phase) * self._v
-        tangent = -np.sin(phase) * self._u + np.cos(phase) * self._v
+        cos, sin = np.cos(phase), np.sin(phase)
+        radial = cos * self._u + sin * self._v
+        tangent = -sin * self._u + cos * self._v
         p = self._foot + self.radius * radial + s * self.rise * self.axis
         dp_ds = self.radius * self.angle * tangent + self.rise * self.axis
         d2p_ds2 = -self.radius * self.angle**2 * radial
-        return _along_path(p, dp_ds, d2p_ds2, s_dot, s_ddot, self.R0)
+        return p, dp_ds, d2p_ds2
 
 
 @dataclass(frozen=True, eq=False)

@@ -54,7 +54,7 @@ def joint_limit_gradient(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) ->
 
 def _inside(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) -> np.ndarray:
     margin = 1e-6 * (q_max - q_min)
-    return np.clip(q, q_min + margin, q_max - margin)
+    return np.minimum(np.maximum(q, q_min + margin), q_max - margin)
 
 
 def joint_limit_weights(
@@ -73,10 +73,12 @@ def joint_limit_weights(
     gradient = joint_limit_gradient(q, q_min, q_max)
     toward = np.sign(gradient) * q_dot
     if rate_band > 0.0:
-        activation = np.clip(toward / rate_band, 0.0, 1.0)
+        activation = np.minimum(np.maximum(toward / rate_band, 0.0), 1.0)
     else:
         activation = (toward > 0.0).astype(float)
-    return np.concatenate((np.ones(N_VEHICLE), 1.0 + activation * np.abs(gradient)))
+    weights = np.ones(N_VEHICLE + gradient.size)
+    weights[N_VEHICLE:] = 1.0 + activation * np.abs(gradient)
+    return weights
 
 
 def coordination_weights(
@@ -84,12 +86,10 @@ def coordination_weights(
 ) -> np.ndarray:
     """Diagonal of W_coord (6 + n,) for the vehicle share β (clipped to [0, 1])."""
     beta = min(max(float(beta), 0.0), 1.0)
-    return np.concatenate(
-        (
-            np.full(N_VEHICLE, 1.0 / (beta + epsilon_w)),
-            np.full(n_joints, 1.0 / (1.0 - beta + epsilon_w)),
-        )
-    )
+    weights = np.empty(N_VEHICLE + n_joints)
+    weights[:N_VEHICLE] = 1.0 / (beta + epsilon_w)
+    weights[N_VEHICLE:] = 1.0 / (1.0 - beta + epsilon_w)
+    return weights
 
 
 def combined_weights(
