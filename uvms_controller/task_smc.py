@@ -43,7 +43,7 @@ from uvms_model.config_reader import non_negative, positive
 from uvms_model.description import UvmsDescription
 from uvms_model.dynamics import Dynamics
 from uvms_model.frames import orientation_error
-from uvms_model.inverses import damped_pinv
+from uvms_model.inverses import damped_pinv, damped_pinv_symmetric
 from uvms_model.kinematics import Kinematics
 from uvms_model.reference import ControlReference
 from uvms_model.state import UvmsState
@@ -164,7 +164,11 @@ class TaskSpaceSmc(Controller):
         JM_inv = J @ M_inv
         P = self._actuation
         JM_inv_P, PJ_t = (JM_inv, J.T) if P is None else (JM_inv @ P, P @ J.T)
-        Lam = damped_pinv(JM_inv_P @ J.T, None, g.mobility_epsilon, g.mobility_lambda_max)
+        eps, lam = g.mobility_epsilon, g.mobility_lambda_max
+        if P is None:  # J M̂⁻¹ Jᵀ is symmetric (to rounding; its lower triangle is read)
+            Lam = damped_pinv_symmetric(JM_inv @ J.T, eps, lam)
+        else:
+            Lam = damped_pinv(JM_inv_P @ J.T, None, eps, lam)
         mu = Lam @ (JM_inv @ n - ee.Jdot_zeta)
         F = Lam @ (a_c + g.k_s * s + g.gamma * boundary_layer(s, g.phi)) + mu
 

@@ -8,12 +8,16 @@ the inverses are (N, m). A diagonal weight W is given as its diagonal, a positiv
 
 * pinv: J⁺ = Jᵀ(JJᵀ)⁻¹ (SVD based, also defined at rank loss);
 * weighted_pinv: J_W⁺ = W⁻¹Jᵀ(JW⁻¹Jᵀ)⁻¹, computed as W^-1/2 (J W^-1/2)⁺;
-* damped_pinv: J^# = W⁻¹Jᵀ(JW⁻¹Jᵀ + λ²I)⁻¹ from the SVD U Σ Vᵀ of J W^-1/2 as
-  W^-1/2 V diag(σ_i / (σ_i² + λ²)) Uᵀ, with the variable damping λ² of variable_damping;
+* damped_pinv: J^# = W⁻¹Jᵀ(JW⁻¹Jᵀ + λ²I)⁻¹ with the variable damping λ² of variable_damping,
+  from the eigendecomposition of J W⁻¹ Jᵀ; damped_pinv_svd, the same from the SVD U Σ Vᵀ of
+  J W^-1/2 as W^-1/2 V diag(σ_i / (σ_i² + λ²)) Uᵀ; damped_pinv_symmetric, the same for a
+  symmetric matrix from its own eigendecomposition;
 * null_space_projector: I - J#J.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -53,16 +57,40 @@ def damped_pinv(
 ) -> np.ndarray:
     """Damped least-squares inverse J^# with variable damping: J (m, N), weights (N,) -> (N, m).
 
-    Without weights W = I. σ_min is the smallest singular value of J W^-1/2. Every gain
+    Without weights W = I. σ_min is the smallest singular value of A = J W^-1/2. Every gain
     σ_i/(σ_i² + λ²) is at most 1/ε (for any λ_max > 0), so ‖J^#‖₂ <= max(W^-1/2)/ε even at a
     singular J; a zero singular value gets gain 0.
+
+    For m <= N (a task Jacobian, a square mobility) the equation itself, from one symmetric
+    eigendecomposition of the (m, m) A Aᵀ = U diag(σ_i²) Uᵀ (cheaper than the SVD of A):
+    J^# = W^-1/2 Aᵀ U diag(1/(σ_i² + λ²)) Uᵀ = W^-1/2 Aᵀ (A Aᵀ + λ²I)⁻¹, the same matrix as the
+    SVD form (Aᵀ u_i = σ_i v_i) to rounding: relative 1e-13 for the paper's Jacobians;
+    :func:`damped_pinv_svd` is the SVD form, also used for m > N.
     """
-    if weights is None:
-        scale = None
-        A = J
-    else:
-        scale = _inverse_sqrt(weights, J.shape[1])
-        A = J * scale
+    scale, A = _scaled(J, weights)
+    if A.shape[0] > A.shape[1]:
+        return damped_pinv_svd(J, weights, epsilon, lambda_max)
+    sigma_sq, U = np.linalg.eigh(A @ A.T)  # ascending; rounding may leave a zero slightly < 0
+    sigma_sq = np.maximum(sigma_sq, 0.0)
+    damping_sq = variable_damping(math.sqrt(sigma_sq[0]), epsilon, lambda_max)
+    denominator = sigma_sq + damping_sq
+    if denominator[0] > 0.0:  # the smallest
+        gain = 1.0 / denominator
+    else:  # σ_min = 0 without damping (λ_max = 0): the pseudoinverse's gain 0
+        gain = np.divide(1.0, denominator, out=np.zeros_like(sigma_sq), where=denominator > 0.0)
+    inverse = A.T @ ((U * gain) @ U.T)
+    return inverse if scale is None else scale[:, None] * inverse
+
+
+def damped_pinv_svd(
+    J: np.ndarray,
+    weights: np.ndarray | None = None,
+    epsilon: float = DEFAULT_EPSILON,
+    lambda_max: float = DEFAULT_LAMBDA_MAX,
+) -> np.ndarray:
+    """:func:`damped_pinv` from the SVD U Σ Vᵀ of A = J W^-1/2: W^-1/2 V diag(σ_i/(σ_i² + λ²)) Uᵀ
+    (the reference form, and the one for a tall J, m > N)."""
+    scale, A = _scaled(J, weights)
     U, sigma, Vt = np.linalg.svd(A, full_matrices=False)
     damping_sq = variable_damping(float(sigma[-1]), epsilon, lambda_max)
     denominator = sigma * sigma + damping_sq
@@ -72,6 +100,29 @@ def damped_pinv(
         gain = np.divide(sigma, denominator, out=np.zeros_like(sigma), where=denominator > 0.0)
     inverse = (Vt.T * gain) @ U.T
     return inverse if scale is None else scale[:, None] * inverse
+
+
+def damped_pinv_symmetric(
+    A: np.ndarray, epsilon: float = DEFAULT_EPSILON, lambda_max: float = DEFAULT_LAMBDA_MAX
+) -> np.ndarray:
+    """:func:`damped_pinv` (W = I) of a symmetric A (m, m), e.g. a mobility J M⁻¹ Jᵀ, from its
+    eigendecomposition A = U diag(e_i) Uᵀ (its lower triangle read): the singular values are
+    σ_i = |e_i| and A^# = U diag(e_i/(e_i² + λ²)) Uᵀ, the SVD form's matrix to rounding
+    (relative 1e-14 for c1's mobility, whose σ span 2.5 decades; the A Aᵀ of damped_pinv
+    would square that span)."""
+    e, U = np.linalg.eigh(A)
+    damping_sq = variable_damping(float(np.min(np.abs(e))), epsilon, lambda_max)
+    denominator = e * e + damping_sq
+    gain = np.divide(e, denominator, out=np.zeros_like(e), where=denominator > 0.0)
+    return (U * gain) @ U.T
+
+
+def _scaled(J: np.ndarray, weights: np.ndarray | None) -> tuple[np.ndarray | None, np.ndarray]:
+    """(W^-1/2 as its diagonal, or None for W = I; A = J W^-1/2)."""
+    if weights is None:
+        return None, J
+    scale = _inverse_sqrt(weights, J.shape[1])
+    return scale, J * scale
 
 
 def null_space_projector(J: np.ndarray, J_inverse: np.ndarray) -> np.ndarray:

@@ -6,6 +6,8 @@ import pytest
 from uvms_model.inverses import (
     WeightError,
     damped_pinv,
+    damped_pinv_svd,
+    damped_pinv_symmetric,
     null_space_projector,
     pinv,
     variable_damping,
@@ -114,6 +116,44 @@ def test_damped_inverse_norm_stays_below_one_over_epsilon_near_singularities(sig
     rng = np.random.default_rng(11)
     J = _jacobian(rng, [2.0, 1.0, 0.5, 0.3, 0.2, sigma_min])
     assert np.linalg.norm(damped_pinv(J), 2) <= (1.0 + 1e-12) / EPSILON
+
+
+@pytest.mark.parametrize("sigma_min", [0.0, 1e-4, 0.03, 0.049, 0.05, 0.2, 1.0])
+def test_the_eigendecomposition_forms_equal_the_svd_form(sigma_min):
+    """damped_pinv (A Aᵀ) and damped_pinv_symmetric (A itself) give the SVD form's matrix to
+    rounding, damped or not, weighted or not; a tall J goes to the SVD form itself."""
+    rng = np.random.default_rng(3)
+    w = _weights(rng)
+    A = _jacobian(rng, [3.0, 2.0, 1.5, 1.0, 0.5, sigma_min])
+    J = A * np.sqrt(w)  # J W^-1/2 = A
+    reference = damped_pinv_svd(J, w, EPSILON, LAMBDA_MAX)
+    scale = np.max(np.abs(reference))
+    np.testing.assert_allclose(
+        damped_pinv(J, w, EPSILON, LAMBDA_MAX), reference, atol=1e-12 * scale
+    )
+    np.testing.assert_allclose(damped_pinv(A), damped_pinv_svd(A), atol=1e-12 * scale)
+    tall = A.T
+    np.testing.assert_array_equal(damped_pinv(tall), damped_pinv_svd(tall))
+    # A symmetric positive semi-definite (a mobility) and an indefinite one, same |eigenvalues|
+    U = np.linalg.qr(rng.standard_normal((6, 6)))[0]
+    for signs in (np.ones(6), np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])):
+        S = (U * (signs * [6.0, 2.0, 1.0, 0.3, 0.1, sigma_min])) @ U.T
+        S = 0.5 * (S + S.T)
+        reference = damped_pinv_svd(S, None, EPSILON, LAMBDA_MAX)
+        np.testing.assert_allclose(
+            damped_pinv_symmetric(S, EPSILON, LAMBDA_MAX),
+            reference,
+            atol=1e-12 * np.max(np.abs(reference)),
+        )
+
+
+def test_without_damping_a_zero_singular_value_gets_gain_zero():
+    """λ_max = 0 at an exactly singular A: the pseudoinverse on the rest, no blow-up."""
+    A = np.diag([2.0, 1.0, 0.0])
+    expected = np.diag([0.5, 1.0, 0.0])
+    np.testing.assert_allclose(damped_pinv(A, lambda_max=0.0), expected, atol=1e-15)
+    np.testing.assert_allclose(damped_pinv_symmetric(A, lambda_max=0.0), expected, atol=1e-15)
+    np.testing.assert_allclose(damped_pinv_svd(A, lambda_max=0.0), expected, atol=1e-15)
 
 
 def test_weights_must_be_positive_finite_and_match_the_columns():
