@@ -126,6 +126,7 @@ class TaskSpaceSmc(Controller):
         self._nv = self._dynamics.nv
         B_v = nominal.thruster_allocation().actuated_directions
         self._actuation: np.ndarray | None = None  # P; None for a fully actuated vehicle (P = I)
+        self._identity = np.eye(self._nv)
         if B_v.shape[1] < 6:
             P = np.eye(self._nv)
             P[:6, :6] = B_v @ B_v.T
@@ -183,5 +184,5 @@ class TaskSpaceSmc(Controller):
             + g.gamma_n * boundary_layer(zeta_err, g.phi_n)
         )
         tau_0 = M @ accel_0 + n
-        N_d = (np.eye(self._nv) if P is None else P) - PJ_t @ Lam @ JM_inv_P
+        N_d = (self._identity if P is None else P) - PJ_t @ Lam @ JM_inv_P
         return PJ_t @ F + N_d @ tau_0, s, e

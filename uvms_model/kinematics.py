@@ -43,6 +43,7 @@ class Kinematics:
         self.data = self.model.createData()
         self.ee_id = self.model.getFrameId(description.ee_frame)
         self.nv = self.model.nv
+        self._no_acceleration = np.zeros(self.nv)  # read by Pinocchio, never written
 
     def ee_pose(self, q_pin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """EE position (3,) [m] and rotation (3, 3) in NED."""
@@ -57,7 +58,7 @@ class Kinematics:
     def evaluate(self, q_pin: np.ndarray, zeta: np.ndarray) -> EeKinematics:
         """Pose, Jacobian, J̇ζ and twist of the EE in one forward pass."""
         model, data = self.model, self.data
-        pin.forwardKinematics(model, data, q_pin, zeta, np.zeros(self.nv))
+        pin.forwardKinematics(model, data, q_pin, zeta, self._no_acceleration)
         pin.computeJointJacobians(model, data, q_pin)
         pin.updateFramePlacement(model, data, self.ee_id)
         J = pin.getFrameJacobian(model, data, self.ee_id, _WORLD)

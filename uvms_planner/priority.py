@@ -61,6 +61,10 @@ from .weighting import ActuatedSubspace, coordination_weights, joint_limit_weigh
 METHODS = ("pse", "wpse", "proposed")
 FEEDBACKS = ("measured", "integrated")
 ANCHORS = ("absolute", "ee_at_arming")
+# The names of the per-step internals, formatted once.
+_ERROR_KEYS = tuple(f"e_{k}" for k in "xyzabc")
+_MEMBERSHIP_KEYS = tuple(f"mu_{name}" for name in MEMBERSHIP_NAMES)
+_RULE_KEYS = tuple(f"rule_{name}" for name in RULE_NAMES)
 
 
 class PlannerConfigError(ValueError):
@@ -350,9 +354,7 @@ class TaskPriorityPlanner:
         e = np.concatenate([sample.p - p_ee, orientation_error(R_ee, sample.R)])
         v_d = np.concatenate([sample.v, sample.omega])
         task_rate = v_d + c.k_p * e
-        internals: dict[str, float] = {
-            f"e_{k}": float(v) for k, v in zip("xyzabc", e, strict=True)
-        }
+        internals: dict[str, float] = dict(zip(_ERROR_KEYS, e.tolist(), strict=True))
 
         if c.method == "pse":
             zeta_r = self._inverse(J, None) @ task_rate
@@ -384,18 +386,8 @@ class TaskPriorityPlanner:
                 S = self._actuated.S
                 secondary = S @ (S.T @ secondary)
             zeta_r = J_w @ task_rate + null @ secondary
-            internals.update(
-                {
-                    f"mu_{name}": float(v)
-                    for name, v in zip(MEMBERSHIP_NAMES, fuzzy.memberships, strict=True)
-                }
-            )
-            internals.update(
-                {
-                    f"rule_{name}": float(v)
-                    for name, v in zip(RULE_NAMES, fuzzy.rule_activations, strict=True)
-                }
-            )
+            internals.update(zip(_MEMBERSHIP_KEYS, fuzzy.memberships.tolist(), strict=True))
+            internals.update(zip(_RULE_KEYS, fuzzy.rule_activations.tolist(), strict=True))
             internals.update(
                 alpha_jl=float(alpha_jl),
                 alpha_va=float(alpha_va),

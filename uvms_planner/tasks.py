@@ -15,6 +15,7 @@ distance_to_nearest_bound gives the fuzzy network's inputs d_k = min(q_k - q_min
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
@@ -60,6 +61,8 @@ class JointLimitTask(Task):
     joints: tuple[int, ...] = (1, 2)
     dimension: int = field(init=False)
     _jacobian: np.ndarray = field(init=False, repr=False)
+    _index: np.ndarray = field(init=False, repr=False)
+    _desired: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         q_min = np.asarray(self.q_min, dtype=float)
@@ -71,16 +74,18 @@ class JointLimitTask(Task):
         object.__setattr__(self, "q_max", q_max)
         object.__setattr__(self, "dimension", len(self.joints))
         object.__setattr__(self, "_jacobian", J)
+        index = np.array(self.joints, dtype=int)
+        object.__setattr__(self, "_index", index)
+        object.__setattr__(self, "_desired", 0.5 * (q_max[index] + q_min[index]))
 
     @property
     def desired(self) -> np.ndarray:
         """σ_d = (q_max + q_min)/2 of the selected joints (m,) [rad]."""
-        index = list(self.joints)
-        return 0.5 * (self.q_max[index] + self.q_min[index])
+        return self._desired.copy()
 
     def value(self, eta: np.ndarray, q: np.ndarray) -> np.ndarray:
         """σ_JL = q of the selected joints (m,) [rad]."""
-        return q[list(self.joints)]
+        return q[self._index]
 
     def jacobian(self, eta: np.ndarray, q: np.ndarray) -> np.ndarray:
         """J_JL (m, 6 + n), constant: ones at the selected joint columns (read-only)."""
@@ -88,11 +93,11 @@ class JointLimitTask(Task):
 
     def error(self, eta: np.ndarray, q: np.ndarray) -> np.ndarray:
         """σ̃_JL = q_mid - q (m,) [rad]."""
-        return self.desired - self.value(eta, q)
+        return self._desired - self.value(eta, q)
 
     def distances(self, q: np.ndarray) -> np.ndarray:
         """Distances of the selected joints to their nearest bound (m,) [rad] (fuzzy inputs)."""
-        index = list(self.joints)
+        index = self._index
         return distance_to_nearest_bound(q[index], self.q_min[index], self.q_max[index])
 
 
@@ -110,7 +115,8 @@ class VehiclePitchTask(Task):
     def jacobian(self, eta: np.ndarray, q: np.ndarray) -> np.ndarray:
         """J_VA (1, 6 + n) = [0 0 0 0 cφ -sφ 0 ... 0]."""
         J = np.zeros((1, N_VEHICLE + self.n_joints))
-        J[0, 4], J[0, 5] = np.cos(eta[3]), -np.sin(eta[3])
+        roll = float(eta[3])
+        J[0, 4], J[0, 5] = math.cos(roll), -math.sin(roll)
         return J
 
     def error(self, eta: np.ndarray, q: np.ndarray) -> np.ndarray:

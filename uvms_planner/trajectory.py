@@ -108,6 +108,8 @@ class Trajectory(ABC):
 def _held_orientation(
     R0: np.ndarray, batch: tuple[int, ...]
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    if not batch:
+        return R0.copy(), np.zeros(3), np.zeros(3)
     zeros = np.zeros((*batch, 3))
     return np.broadcast_to(R0, (*batch, 3, 3)).copy(), zeros, zeros.copy()
 
