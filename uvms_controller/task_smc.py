@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from uvms_model import small_linalg
 from uvms_model.config_reader import non_negative, positive
 from uvms_model.description import UvmsDescription
 from uvms_model.dynamics import Dynamics
@@ -160,7 +161,7 @@ class TaskSpaceSmc(Controller):
         a_c = self._v_d_rate.update(reference.v_d) + g.k_p * e_dot + g.k_i * e
 
         M, n = self._dynamics.terms(q_pin, zeta)
-        M_inv = np.linalg.inv(M)
+        M_inv = small_linalg.inv(M)
         J = ee.J
         JM_inv = J @ M_inv
         P = self._actuation

@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from . import small_linalg
 from .description import UvmsDescription, shared_pinocchio_model
 
 _LOCAL = pin.ReferenceFrame.LOCAL
@@ -228,7 +229,7 @@ class Dynamics:
     ) -> np.ndarray:
         """ζ̇ (nv,) = M⁻¹ (τ − n) for generalized forces τ (nv,) = [τ_v (FSD); τ_q]."""
         M, n = self.terms(q_pin, zeta, v_current_ned)
-        return np.linalg.solve(M, tau - n)
+        return small_linalg.solve(M, tau - n)
 
     def potential_energy(self, q_pin: np.ndarray) -> float:
         """Gravity plus buoyancy potential [J] in NED: Σ −m g z_cg + Σ ρ V g z_cb."""

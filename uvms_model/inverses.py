@@ -21,6 +21,8 @@ import math
 
 import numpy as np
 
+from . import small_linalg
+
 DEFAULT_EPSILON = 0.05
 DEFAULT_LAMBDA_MAX = 0.05
 
@@ -70,7 +72,7 @@ def damped_pinv(
     scale, A = _scaled(J, weights)
     if A.shape[0] > A.shape[1]:
         return damped_pinv_svd(J, weights, epsilon, lambda_max)
-    sigma_sq, U = np.linalg.eigh(A @ A.T)  # ascending; rounding may leave a zero slightly < 0
+    sigma_sq, U = small_linalg.eigh(A @ A.T)  # ascending; rounding may leave a zero slightly < 0
     sigma_sq = np.maximum(sigma_sq, 0.0)
     damping_sq = variable_damping(math.sqrt(sigma_sq[0]), epsilon, lambda_max)
     denominator = sigma_sq + damping_sq
@@ -110,7 +112,7 @@ def damped_pinv_symmetric(
     σ_i = |e_i| and A^# = U diag(e_i/(e_i² + λ²)) Uᵀ, the SVD form's matrix to rounding
     (relative 1e-14 for c1's mobility, whose σ span 2.5 decades; the A Aᵀ of damped_pinv
     would square that span)."""
-    e, U = np.linalg.eigh(A)
+    e, U = small_linalg.eigh(A)
     damping_sq = variable_damping(float(np.min(np.abs(e))), epsilon, lambda_max)
     denominator = e * e + damping_sq
     gain = np.divide(e, denominator, out=np.zeros_like(e), where=denominator > 0.0)
