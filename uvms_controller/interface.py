@@ -112,7 +112,7 @@ class Controller(ABC):
                 tau, sliding, error = self._compute(state, reference)
             except np.linalg.LinAlgError:
                 return self._invalid()
-        if not (np.all(np.isfinite(tau)) and np.all(np.isfinite(sliding))):
+        if not (np.isfinite(tau).all() and np.isfinite(sliding).all()):
             return self._invalid()
         saturated = np.abs(tau) > self.tau_limit
         tau = np.minimum(np.maximum(tau, -self.tau_limit), self.tau_limit)

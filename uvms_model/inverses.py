@@ -113,9 +113,12 @@ def damped_pinv_symmetric(
     (relative 1e-14 for c1's mobility, whose σ span 2.5 decades; the A Aᵀ of damped_pinv
     would square that span)."""
     e, U = small_linalg.eigh(A)
-    damping_sq = variable_damping(float(np.min(np.abs(e))), epsilon, lambda_max)
+    damping_sq = variable_damping(float(abs(e).min()), epsilon, lambda_max)
     denominator = e * e + damping_sq
-    gain = np.divide(e, denominator, out=np.zeros_like(e), where=denominator > 0.0)
+    if denominator.min() > 0.0:
+        gain = e / denominator
+    else:  # σ_min = 0 without damping (λ_max = 0): the pseudoinverse's gain 0
+        gain = np.divide(e, denominator, out=np.zeros_like(e), where=denominator > 0.0)
     return (U * gain) @ U.T
 
 

@@ -92,6 +92,7 @@ class MembershipBreakpoints:
     _span: np.ndarray = field(init=False, repr=False, compare=False)
     _centre: np.ndarray = field(init=False, repr=False, compare=False)
     _scale: np.ndarray = field(init=False, repr=False, compare=False)
+    _bounds: tuple[tuple[float, float], ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for name in ("d_a", "d_b", "theta_a", "theta_b"):
@@ -113,6 +114,9 @@ class MembershipBreakpoints:
         object.__setattr__(self, "_span", upper - lower)
         object.__setattr__(self, "_centre", 0.5 * (lower + upper))
         object.__setattr__(self, "_scale", 0.25 * (upper - lower))
+        # (upper, span) per input as floats, for one evaluation
+        bounds = tuple(zip(upper.tolist(), (upper - lower).tolist(), strict=True))
+        object.__setattr__(self, "_bounds", bounds)
 
     def memberships(self, d2: Any, d3: Any, theta: Any) -> np.ndarray:
         """μ (L1) for broadcastable inputs [rad] of shape S -> (*S, 6), order MEMBERSHIP_NAMES."""
@@ -121,6 +125,12 @@ class MembershipBreakpoints:
             and isinstance(d3, float | int)
             and isinstance(theta, float | int)
         ):
+            if self.shape == "linear":  # one evaluation: the same numbers in floats
+                mu = []
+                for x, (upper, span) in zip((d2, d3, abs(theta)), self._bounds, strict=True):
+                    near = min(max((upper - float(x)) / span, 0.0), 1.0)
+                    mu += (near, 1.0 - near)
+                return np.array(mu)
             x = np.array((d2, d3, abs(theta)), dtype=float)
         else:
             x = np.stack(np.broadcast_arrays(d2, d3, np.abs(theta)), axis=-1).astype(float)
@@ -137,8 +147,13 @@ class MembershipBreakpoints:
 def rule_activations(memberships: np.ndarray) -> np.ndarray:
     """Normalised complete rule layer r̄ (L2): μ (*S, 6) -> (*S, 8), order RULE_NAMES.
 
-    r_k = μ_a(d2) μ_b(d3) μ_c(θ) for k = 4a + 2b + c, formed as one outer product.
+    r_k = μ_a(d2) μ_b(d3) μ_c(θ) for k = 4a + 2b + c, formed as one outer product (for one
+    evaluation, μ (6,), the same products in floats).
     """
+    if memberships.shape == (6,):
+        m = memberships.tolist()
+        r = np.array([m[a] * m[2 + b] * m[4 + c] for a in (0, 1) for b in (0, 1) for c in (0, 1)])
+        return r / r.sum(axis=-1, keepdims=True)
     mu = memberships.reshape(memberships.shape[:-1] + (3, 2))
     r = mu[..., 0, :, None, None] * mu[..., 1, None, :, None] * mu[..., 2, None, None, :]
     r = r.reshape(memberships.shape[:-1] + (_N_RULES,))

@@ -397,7 +397,7 @@ class TaskPriorityPlanner:
                 sigma_jl_q3=float(sigma_jl[1]),
                 sigma_va_pitch=float(sigma_va[0]),
             )
-        scale = np.max(np.abs(zeta_r) / self._limits)
+        scale = float((np.abs(zeta_r) / self._limits).max())
         if scale > 1.0:
             zeta_r = zeta_r / scale
         internals["velocity_scale"] = float(min(1.0, 1.0 / scale) if scale > 0 else 1.0)

@@ -216,3 +216,15 @@ def test_rule_activations_accept_any_batch_shape():
     mu = MembershipBreakpoints().memberships(np.zeros((4, 5)), 0.3, np.ones((1, 5)))
     assert mu.shape == (4, 5, 6)
     assert rule_activations(mu).shape == (4, 5, 8)
+
+
+def test_one_evaluation_gives_the_bits_of_a_batch(any_network):
+    """The float path of one evaluation (memberships, rule layer) gives the batch's bits."""
+    d = np.linspace(-0.1, 0.8, 7)
+    theta = np.linspace(-0.6, 0.6, 5)
+    grid = np.meshgrid(d, d[::-1], theta, indexing="ij")
+    batch = any_network.evaluate(*grid)
+    for index in np.ndindex(grid[0].shape):
+        one = any_network.evaluate(*(float(g[index]) for g in grid))
+        np.testing.assert_array_equal(one.memberships, batch.memberships[index])
+        np.testing.assert_array_equal(one.rule_activations, batch.rule_activations[index])
