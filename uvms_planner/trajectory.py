@@ -30,6 +30,7 @@ change, its shape and timing kept.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -132,6 +133,13 @@ def _along_path(
     )
 
 
+def _cos_sin(phase: Any) -> tuple[Any, Any]:
+    """cos and sin of an array, or of a float by the math module (no numpy scalar between)."""
+    if isinstance(phase, float):
+        return math.cos(phase), math.sin(phase)
+    return np.cos(phase), np.sin(phase)
+
+
 class _HeldOrientationPath(Trajectory):
     """A path p(s) under the time law with the orientation held at R0 (arc, circle, helix): one
     formula, :meth:`_path`, for a batch (s (N, 1)) and for one sample (s a float, no arrays of
@@ -204,7 +212,7 @@ class ArcTrajectory(_HeldOrientationPath):
         phase = s * self.angle
         radius = (1.0 - s) * r_start + s * r_end
         radius_rate = r_end - r_start
-        cos, sin = np.cos(phase), np.sin(phase)
+        cos, sin = _cos_sin(phase)
         radial = cos * self._u + sin * self._v
         tangent = -sin * self._u + cos * self._v
         p = self.centre + radius * radial
@@ -274,7 +282,7 @@ class HelixTrajectory(_HeldOrientationPath):
 
     def _path(self, s: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         phase = s * self.angle
-        cos, sin = np.cos(phase), np.sin(phase)
+        cos, sin = _cos_sin(phase)
         radial = cos * self._u + sin * self._v
         tangent = -sin * self._u + cos * self._v
         p = self._foot + self.radius * radial + s * self.rise * self.axis
