@@ -66,20 +66,17 @@ def damped_pinv(
     For m <= N (a task Jacobian, a square mobility) the equation itself, from one symmetric
     eigendecomposition of the (m, m) A Aᵀ = U diag(σ_i²) Uᵀ (cheaper than the SVD of A):
     J^# = W^-1/2 Aᵀ U diag(1/(σ_i² + λ²)) Uᵀ = W^-1/2 Aᵀ (A Aᵀ + λ²I)⁻¹, the same matrix as the
-    SVD form (Aᵀ u_i = σ_i v_i) to rounding: relative 1e-13 for the paper's Jacobians;
+    SVD form (Aᵀ u_i = σ_i v_i) to rounding (at most 2.5e-14 of its largest entry over the
+    four paper_arc runs' planner steps);
     :func:`damped_pinv_svd` is the SVD form, also used for m > N.
     """
-    scale, A = _scaled(J, weights)
-    if A.shape[0] > A.shape[1]:
+    if J.shape[0] > J.shape[1]:
         return damped_pinv_svd(J, weights, epsilon, lambda_max)
+    scale, A = _scaled(J, weights)
     sigma_sq, U = small_linalg.eigh(A @ A.T)  # ascending; rounding may leave a zero slightly < 0
     sigma_sq = np.maximum(sigma_sq, 0.0)
     damping_sq = variable_damping(math.sqrt(sigma_sq[0]), epsilon, lambda_max)
-    denominator = sigma_sq + damping_sq
-    if denominator[0] > 0.0:  # the smallest
-        gain = 1.0 / denominator
-    else:  # σ_min = 0 without damping (λ_max = 0): the pseudoinverse's gain 0
-        gain = np.divide(1.0, denominator, out=np.zeros_like(sigma_sq), where=denominator > 0.0)
+    gain = _gains(1.0, sigma_sq + damping_sq)
     inverse = A.T @ ((U * gain) @ U.T)
     return inverse if scale is None else scale[:, None] * inverse
 
@@ -95,11 +92,7 @@ def damped_pinv_svd(
     scale, A = _scaled(J, weights)
     U, sigma, Vt = np.linalg.svd(A, full_matrices=False)
     damping_sq = variable_damping(float(sigma[-1]), epsilon, lambda_max)
-    denominator = sigma * sigma + damping_sq
-    if denominator[-1] > 0.0:  # the smallest: σ is sorted in descending order
-        gain = sigma / denominator
-    else:  # σ_min = 0 without damping (λ_max = 0): the pseudoinverse's gain 0
-        gain = np.divide(sigma, denominator, out=np.zeros_like(sigma), where=denominator > 0.0)
+    gain = _gains(sigma, sigma * sigma + damping_sq)
     inverse = (Vt.T * gain) @ U.T
     return inverse if scale is None else scale[:, None] * inverse
 
@@ -109,17 +102,22 @@ def damped_pinv_symmetric(
 ) -> np.ndarray:
     """:func:`damped_pinv` (W = I) of a symmetric A (m, m), e.g. a mobility J M⁻¹ Jᵀ, from its
     eigendecomposition A = U diag(e_i) Uᵀ (its lower triangle read): the singular values are
-    σ_i = |e_i| and A^# = U diag(e_i/(e_i² + λ²)) Uᵀ, the SVD form's matrix to rounding
-    (relative 1e-14 for c1's mobility, whose σ span 2.5 decades; the A Aᵀ of damped_pinv
-    would square that span)."""
+    σ_i = |e_i| and A^# = U diag(e_i/(e_i² + λ²)) Uᵀ, the SVD form's matrix to rounding (at
+    most 3.4e-13 of its largest entry for c1's mobility over the paper_arc runs, condition
+    number 200 to 1400; the A Aᵀ of damped_pinv would square it: 2e-10 in the closed loop)."""
     e, U = small_linalg.eigh(A)
     damping_sq = variable_damping(float(abs(e).min()), epsilon, lambda_max)
-    denominator = e * e + damping_sq
+    return (U * _gains(e, e * e + damping_sq)) @ U.T
+
+
+def _gains(numerator: float | np.ndarray, denominator: np.ndarray) -> np.ndarray:
+    """numerator / denominator (σ_i² + λ² > 0), 0 where the denominator is 0: a zero singular
+    value without damping (λ_max = 0) gets the pseudoinverse's gain 0."""
     if denominator.min() > 0.0:
-        gain = e / denominator
-    else:  # σ_min = 0 without damping (λ_max = 0): the pseudoinverse's gain 0
-        gain = np.divide(e, denominator, out=np.zeros_like(e), where=denominator > 0.0)
-    return (U * gain) @ U.T
+        return numerator / denominator
+    return np.divide(
+        numerator, denominator, out=np.zeros_like(denominator), where=denominator > 0.0
+    )
 
 
 def _scaled(J: np.ndarray, weights: np.ndarray | None) -> tuple[np.ndarray | None, np.ndarray]:
