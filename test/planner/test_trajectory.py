@@ -401,3 +401,28 @@ def test_heading_is_the_yaw_of_the_body_x_axis():
     for psi in (0.0, 0.5, -2.0, 3.0):
         R = rotation_from_rpy([0.3, -0.4, psi])
         assert heading(R) == pytest.approx(psi, abs=1e-12)
+
+
+@pytest.mark.parametrize("law", ["cubic", "quintic"])
+def test_one_sample_of_an_arc_or_a_helix_is_the_batch_s_sample(law):
+    """sample(t) runs the path formula on floats, sample_many on arrays: the same numbers (bit
+    for bit with the cubic law; the quintic τ³ may round otherwise by an ulp)."""
+    R0 = rotation_from_rpy(np.array([0.1, -0.2, 0.3]))
+    paths = (
+        ArcTrajectory(np.r_[1.0, 0.0, 0.0], np.r_[0.0, 1.0, 0.2], np.zeros(3), 10.0, R0, law),
+        HelixTrajectory(
+            np.r_[1.0, 0.0, 0.0], np.zeros(3), np.r_[0.0, 0.0, 1.0], 7.0, 0.5, 10.0, R0, law
+        ),
+    )
+    ts = np.linspace(-1.0, 11.0, 97)
+    for path in paths:
+        many = path.sample_many(ts)
+        for i, t in enumerate(ts):
+            one = path.sample(float(t))
+            for name in ("p", "v", "a", "R", "omega", "omega_dot"):
+                got, want = getattr(one, name), getattr(many, name)[i]
+                assert got.shape == want.shape
+                if law == "cubic":
+                    np.testing.assert_array_equal(got, want, err_msg=name)
+                else:
+                    np.testing.assert_allclose(got, want, rtol=0, atol=1e-15, err_msg=name)
