@@ -39,11 +39,12 @@ from typing import Any
 
 import numpy as np
 
+from uvms_model import small_linalg
 from uvms_model.config_reader import non_negative, positive
 from uvms_model.description import UvmsDescription
 from uvms_model.dynamics import Dynamics
 from uvms_model.frames import orientation_error
-from uvms_model.inverses import damped_pinv
+from uvms_model.inverses import damped_pinv, damped_pinv_symmetric
 from uvms_model.kinematics import Kinematics
 from uvms_model.reference import ControlReference
 from uvms_model.state import UvmsState
@@ -126,6 +127,7 @@ class TaskSpaceSmc(Controller):
         self._nv = self._dynamics.nv
         B_v = nominal.thruster_allocation().actuated_directions
         self._actuation: np.ndarray | None = None  # P; None for a fully actuated vehicle (P = I)
+        self._identity = np.eye(self._nv)
         if B_v.shape[1] < 6:
             P = np.eye(self._nv)
             P[:6, :6] = B_v @ B_v.T
@@ -153,23 +155,28 @@ class TaskSpaceSmc(Controller):
         ee = self._kinematics.evaluate(q_pin, zeta)
         e = np.concatenate([reference.p_d - ee.p, orientation_error(ee.R, reference.R_d)])
         e_dot = reference.v_d - ee.twist
-        self._e_int = np.clip(self._e_int + e * dt, -g.integral_limit, g.integral_limit)
+        limit = g.integral_limit
+        self._e_int = np.minimum(np.maximum(self._e_int + e * dt, -limit), limit)
         s = e_dot + g.k_p * e + g.k_i * self._e_int
         a_c = self._v_d_rate.update(reference.v_d) + g.k_p * e_dot + g.k_i * e
 
         M, n = self._dynamics.terms(q_pin, zeta)
-        M_inv = np.linalg.inv(M)
+        M_inv = small_linalg.inv(M)
         J = ee.J
         JM_inv = J @ M_inv
         P = self._actuation
         JM_inv_P, PJ_t = (JM_inv, J.T) if P is None else (JM_inv @ P, P @ J.T)
-        Lam = damped_pinv(JM_inv_P @ J.T, None, g.mobility_epsilon, g.mobility_lambda_max)
+        eps, lam = g.mobility_epsilon, g.mobility_lambda_max
+        if P is None:  # J M̂⁻¹ Jᵀ is symmetric (to rounding; its lower triangle is read)
+            Lam = damped_pinv_symmetric(JM_inv @ J.T, eps, lam)
+        else:
+            Lam = damped_pinv(JM_inv_P @ J.T, None, eps, lam)
         mu = Lam @ (JM_inv @ n - ee.Jdot_zeta)
         F = Lam @ (a_c + g.k_s * s + g.gamma * boundary_layer(s, g.phi)) + mu
 
         zeta_err = reference.zeta_r - zeta
         lim = g.null_integral_limit
-        self._null_int = np.clip(self._null_int + zeta_err * dt, -lim, lim)
+        self._null_int = np.minimum(np.maximum(self._null_int + zeta_err * dt, -lim), lim)
         zeta_r_dot = self._zeta_r_rate.update(reference.zeta_r)
         accel_0 = (
             zeta_r_dot
@@ -178,5 +185,5 @@ class TaskSpaceSmc(Controller):
             + g.gamma_n * boundary_layer(zeta_err, g.phi_n)
         )
         tau_0 = M @ accel_0 + n
-        N_d = (np.eye(self._nv) if P is None else P) - PJ_t @ Lam @ JM_inv_P
+        N_d = (self._identity if P is None else P) - PJ_t @ Lam @ JM_inv_P
         return PJ_t @ F + N_d @ tau_0, s, e

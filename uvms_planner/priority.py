@@ -27,6 +27,7 @@ cannot produce.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Final
@@ -66,6 +67,10 @@ METHODS = ("pse", "wpse", "proposed")
 FEEDBACKS = ("measured", "integrated")
 ANCHORS = ("absolute", "ee_at_arming")
 _MANIPULABILITY_STEP_RAD = 1e-4  # forward-difference step of the manipulability gradient
+# The names of the per-step internals, formatted once.
+_ERROR_KEYS = tuple(f"e_{k}" for k in "xyzabc")
+_MEMBERSHIP_KEYS = tuple(f"mu_{name}" for name in MEMBERSHIP_NAMES)
+_RULE_KEYS = tuple(f"rule_{name}" for name in RULE_NAMES)
 
 
 class PlannerConfigError(ValueError):
@@ -220,7 +225,7 @@ def led_pitch(rpy: np.ndarray, omega_body: np.ndarray, lead_s: float) -> float:
     extension, docs/math.md), θ̇ = q cos φ − r sin φ from the ZYX Euler rates of the body rates
     ω = [p, q, r] (FSD) [rad/s]; T = 0 gives θ itself."""
     roll, pitch = float(rpy[0]), float(rpy[1])
-    pitch_rate = float(omega_body[1]) * np.cos(roll) - float(omega_body[2]) * np.sin(roll)
+    pitch_rate = float(omega_body[1]) * math.cos(roll) - float(omega_body[2]) * math.sin(roll)
     return pitch + lead_s * pitch_rate
 
 
@@ -228,8 +233,8 @@ def pitch_guard(predicted_pitch: float, on_deg: float, band_deg: float) -> float
     """The pitch guard's floor g ∈ [0, 1] of α_VA (our extension, docs/math.md): 0 while the
     predicted pitch |θ + T_g θ̇| [rad] is below on_deg [deg], 1 from on_deg + band_deg on
     (band_deg > 0), linear between."""
-    angle = abs(float(np.degrees(predicted_pitch)))
-    return float(np.clip((angle - on_deg) / band_deg, 0.0, 1.0))
+    angle = abs(math.degrees(predicted_pitch))
+    return min(max((angle - on_deg) / band_deg, 0.0), 1.0)
 
 
 class TaskPriorityPlanner:
@@ -252,6 +257,7 @@ class TaskPriorityPlanner:
         # ζ = S ζ_a: the vehicle moves only along the directions its thrusters span.
         self._actuated = ActuatedSubspace.from_allocation(description.thruster_matrix, n)
         self._full_rank = self._actuated.S.shape[1] == self.nv
+        self._identity = np.eye(self.nv)
         self._wpse_weights = np.r_[np.full(6, config.wpse_vehicle_weight), np.ones(n)]
         self._limits = np.r_[
             np.full(3, config.max_vehicle_linear),
@@ -365,9 +371,7 @@ class TaskPriorityPlanner:
         e = np.concatenate([sample.p - p_ee, orientation_error(R_ee, sample.R)])
         v_d = np.concatenate([sample.v, sample.omega])
         task_rate = v_d + c.k_p * e
-        internals: dict[str, float] = {
-            f"e_{k}": float(v) for k, v in zip("xyzabc", e, strict=True)
-        }
+        internals: dict[str, float] = dict(zip(_ERROR_KEYS, e.tolist(), strict=True))
 
         if c.method == "pse":
             zeta_r = self._inverse(J, None) @ task_rate
@@ -389,7 +393,7 @@ class TaskPriorityPlanner:
                 q, q_dot, self.description.q_min, self.description.q_max, c.jl_rate_band
             ) * coordination_weights(beta, self.description.n_joints, c.epsilon_w)
             J_w = self._inverse(J, weights)
-            null = np.eye(self.nv) - J_w @ J
+            null = self._identity - J_w @ J
             jl = self.joint_limit_task
             va = self.pitch_task
             sigma_jl, sigma_va = jl.error(eta, q), va.error(eta, q)
@@ -400,18 +404,8 @@ class TaskPriorityPlanner:
                 S = self._actuated.S
                 secondary = S @ (S.T @ secondary)
             zeta_r = J_w @ task_rate + null @ secondary
-            internals.update(
-                {
-                    f"mu_{name}": float(v)
-                    for name, v in zip(MEMBERSHIP_NAMES, fuzzy.memberships, strict=True)
-                }
-            )
-            internals.update(
-                {
-                    f"rule_{name}": float(v)
-                    for name, v in zip(RULE_NAMES, fuzzy.rule_activations, strict=True)
-                }
-            )
+            internals.update(zip(_MEMBERSHIP_KEYS, fuzzy.memberships.tolist(), strict=True))
+            internals.update(zip(_RULE_KEYS, fuzzy.rule_activations.tolist(), strict=True))
             internals.update(
                 alpha_jl=float(alpha_jl),
                 alpha_va=float(alpha_va),
@@ -421,7 +415,7 @@ class TaskPriorityPlanner:
                 sigma_jl_q3=float(sigma_jl[1]),
                 sigma_va_pitch=float(sigma_va[0]),
             )
-        scale = np.max(np.abs(zeta_r) / self._limits)
+        scale = float((np.abs(zeta_r) / self._limits).max())
         if scale > 1.0:
             zeta_r = zeta_r / scale
         internals["velocity_scale"] = float(min(1.0, 1.0 / scale) if scale > 0 else 1.0)
