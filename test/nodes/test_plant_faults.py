@@ -33,21 +33,24 @@ DT_NS = 10_000_000
 
 
 class Flooder(Node):
-    """On every real joint effort command (the second of a pair), ``count`` command pairs with
-    stamps that are not a step's: they reach the plant's queues just behind the real one."""
+    """On each of the first ``floods`` states the plant publishes (a step's odometry), ``count``
+    command pairs with stamps that are not a step's (the state's stamp + 1 .. + count ns): they
+    reach the plant's queues around the real commands of that step."""
 
-    def __init__(self, count: int, **kwargs: Any):
+    def __init__(self, count: int, floods: int, **kwargs: Any):
         super().__init__("test_flooder", **kwargs)
-        self.count = count
+        self.count, self.floods = count, floods
         self.sent = 0
+        self._flooded: set[int] = set()
         self._wrench = publisher(self, WRENCH_COMMAND)
         self._effort = publisher(self, JOINT_EFFORT_COMMAND)
-        subscription(self, JOINT_EFFORT_COMMAND, self._on_command)
+        subscription(self, ODOMETRY, self._on_state)
 
-    def _on_command(self, msg: Any) -> None:
+    def _on_state(self, msg: Any) -> None:
         key = stamp_key(msg.header.stamp)
-        if (key - 1) % DT_NS < DT_NS - 1 - self.count:  # one of the flood's own stamps
-            return
+        if len(self._flooded) >= self.floods or key in self._flooded:
+            return  # enough floods, or a re-published state
+        self._flooded.add(key)
         tau = np.full(9, 50.0)
         for i in range(self.count):
             stamp = nanoseconds_to_stamp(key + 1 + i)  # never a step's stamp
@@ -63,7 +66,7 @@ def test_a_flood_of_foreign_stamps_never_displaces_a_real_command_in_lockstep(ro
         PlantNode(
             context=ros.context,
             parameter_overrides=[
-                Parameter("duration_s", value=0.2),
+                Parameter("duration_s", value=0.6),  # room for three floods (a flood is slow)
                 Parameter("exit_on_finish", value=False),
                 # a flooded step takes long (the plant takes and drops 2000 messages of it, in
                 # one process with the flooder): wait long, so that only a lost command misses
@@ -78,7 +81,7 @@ def test_a_flood_of_foreign_stamps_never_displaces_a_real_command_in_lockstep(ro
             context=ros.context, parameter_overrides=[Parameter("auto_arm", value=True)]
         )
     )
-    flooder = Flooder(1000, context=ros.context)
+    flooder = Flooder(1000, 3, context=ros.context)
     executor = SingleThreadedExecutor(context=ros.context)  # another thread, as another process
     executor.add_node(flooder)
     thread = threading.Thread(target=executor.spin, daemon=True)
@@ -95,9 +98,8 @@ def test_a_flood_of_foreign_stamps_never_displaces_a_real_command_in_lockstep(ro
     )
     values = diag.status_values(listener.last_status("uvms_plant"))
     assert values[diag.MISSED_STEPS] == "0"
+    assert flooder.sent == 3 * 1000  # three steps flooded
     assert int(values["ignored_commands"]) >= 1000  # the flood was heard, and dropped
-    # the flooder hears a real command among its own flood (keep-last 10) only now and then
-    assert flooder.sent >= 3 * 1000
 
 
 def _huge_current(tmp_path: Path) -> Path:
