@@ -30,7 +30,8 @@ HARDWARE_COMMANDS (``controller/thrusters``, ``controller/joint_effort_array``) 
 outputs of the controller for hardware drivers, std_msgs/Float64MultiArray (no header, no stamp):
 they are not in TOPICS, the registry that the recorder and the analysis read (the recorder logs a
 message at its stamp), and they carry nothing ``controller/wrench`` and
-``controller/joint_effort`` do not.
+``controller/joint_effort`` do not. Reliable, keep-last 1 on both ends (``newest_only``): a
+driver never gets a command from before a stall, re-sent or queued, whose age it cannot tell.
 """
 
 from __future__ import annotations
@@ -80,13 +81,15 @@ class Topic:
     description: str
     rate_hint: str
     child_frame_id: str | None = None
+    newest_only: bool = False
 
     @property
     def publisher_qos(self) -> QoSProfile:
-        """The profile of a publisher: ``qos`` with a PUBLISHER_DEPTH-deep history."""
+        """The profile of a publisher: ``qos`` with a PUBLISHER_DEPTH-deep history (keep-last 1
+        for a ``newest_only`` topic)."""
         return QoSProfile(
             history=self.qos.history,
-            depth=max(self.qos.depth, PUBLISHER_DEPTH),
+            depth=self.qos.depth if self.newest_only else max(self.qos.depth, PUBLISHER_DEPTH),
             reliability=self.qos.reliability,
             durability=self.qos.durability,
         )
@@ -111,6 +114,16 @@ def _stream_qos() -> QoSProfile:
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
         depth=STREAM_DEPTH,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.VOLATILE,
+    )
+
+
+def _command_array_qos() -> QoSProfile:
+    """Reliable (a reliable or best-effort driver subscription matches), keep-last 1."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=1,
         reliability=ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.VOLATILE,
     )
@@ -283,7 +296,7 @@ CONTROLLER_INTERNALS: Final = Topic(
 THRUSTER_COMMAND: Final = Topic(
     name="controller/thrusters",
     msg_type=Float64MultiArray,
-    qos=_stream_qos(),
+    qos=_command_array_qos(),
     frame_id=None,
     description=(
         "per-thruster command in the description's thruster order: τ_v allocated with saturation "
@@ -292,17 +305,19 @@ THRUSTER_COMMAND: Final = Topic(
         "from controller/wrench, -> thruster driver)"
     ),
     rate_hint="with controller/wrench",
+    newest_only=True,
 )
 JOINT_EFFORT_ARRAY: Final = Topic(
     name="controller/joint_effort_array",
     msg_type=Float64MultiArray,
-    qos=_stream_qos(),
+    qos=_command_array_qos(),
     frame_id=None,
     description=(
         "joint torque command τ_q [N m] in the description's joint order, for ros2_control's "
         "forward effort controllers (controller -> arm driver)"
     ),
     rate_hint="with controller/joint_effort",
+    newest_only=True,
 )
 
 HARDWARE_COMMANDS: Final[Mapping[str, Topic]] = MappingProxyType(

@@ -18,6 +18,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from uvms_bringup.arm import NODES
+
 USAGE_EXIT_CODE = 2  # as argparse
 OFFLINE_DIFFERS_EXIT_CODE = 3  # replay --offline: outputs differ beyond the tolerance, or none
 
@@ -248,6 +250,30 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", type=Path, metavar="FILE", help="offline: also write the comparison as JSON"
     )
 
+    arm = commands.add_parser(
+        "arm",
+        help="arm or disarm the planner or the controller (their ~/arm service)",
+        description=(
+            "Call the node's std_srvs/SetBool ~/arm service, as `ros2 service call "
+            '/uvms_controller/arm std_srvs/srv/SetBool "{data: true}"` does, on the ROS '
+            "domain and DDS settings of the environment (the node may run on another computer). "
+            "On a vehicle: arm the controller first, then the planner (its path starts then). "
+            "Exit code 0 when the node answered success, 1 otherwise (no service, no answer)."
+        ),
+    )
+    arm.add_argument("node", choices=NODES, help="which node")
+    arm.add_argument("state", choices=("on", "off"), help="on: arm; off: disarm (zero commands)")
+    arm.add_argument(
+        "--timeout",
+        type=float,
+        default=10.0,
+        metavar="S",
+        help="wait this long for the service and for its answer (default 10 s)",
+    )
+    arm.add_argument(
+        "--namespace", default="", help="the nodes' ROS namespace, if they were started in one"
+    )
+
     bench = commands.add_parser(
         "bench",
         help="run every bench/bench_*.py script of the source checkout and print its output",
@@ -445,7 +471,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.command == "bench":
         return run_bench(args.names)
-    if args.command in ("run", "replay"):
+    if args.command in ("run", "replay", "arm"):
         from uvms_ros.security import SECURITY_EXIT_CODE, security_refusal
 
         refusal = security_refusal()
@@ -457,6 +483,14 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         os.environ[isolation.NETWORK_VARIABLE] = args.network  # read by graph_environment
         return run_graph(args)
+    if args.command == "arm":
+        if not (math.isfinite(args.timeout) and args.timeout > 0):
+            message = f"--timeout must be finite and > 0, got {args.timeout:g}"
+            print(f"uvms arm: {message}", file=sys.stderr)
+            return USAGE_EXIT_CODE
+        from uvms_bringup.arm import arm
+
+        return arm(args.node, args.state == "on", args.timeout, args.namespace)
     if args.command == "analyse":
         from uvms_analysis.analyse import analyse
 

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 import yaml
 
+from uvms_model.dynamics import Dynamics
 from uvms_model.frames import rotation_from_rpy
 from uvms_model.kinematics import Kinematics
 from uvms_model.paths import config_dir, default_description_path
@@ -184,3 +185,22 @@ def test_bad_thruster_overrides_name_file_key_rule_and_value(tmp_path, thrusters
     )
     with pytest.raises(ScenarioError, match=message):
         load_scenario(tmp_path / "mine.yaml")
+
+
+def test_the_vehicle_scenario_is_the_article_arc_with_the_description_as_the_model():
+    """config/params/vehicle/ runs on vehicle_arc: a controller on hardware must not carry the
+    simulation's deliberate 10 % model error."""
+    vehicle, article = (load_scenario(scenario_path(n)) for n in ("vehicle_arc", "paper_arc"))
+    state = vehicle.initial_state
+
+    def mass_matrix(description):
+        return Dynamics(description).terms(state.q_pin, state.zeta)[0]
+
+    np.testing.assert_array_equal(
+        mass_matrix(vehicle.nominal_description()), mass_matrix(vehicle.description)
+    )
+    assert not np.allclose(
+        mass_matrix(article.nominal_description()), mass_matrix(article.description)
+    )
+    assert vehicle.control_rate_hz == article.control_rate_hz
+    assert vehicle.trajectory == article.trajectory

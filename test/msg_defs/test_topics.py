@@ -12,6 +12,7 @@ from msg_defs.topics import (
     BRIDGE_PUBLISHES,
     BRIDGE_SUBSCRIBES,
     BRIDGE_TOPICS,
+    HARDWARE_COMMANDS,
     PUBLISHER_DEPTH,
     SIM_ONLY,
     TOPICS,
@@ -86,6 +87,19 @@ def test_state_command_reference_and_internals_qos_is_reliable_keep_last_10_vola
     assert qos.history == HistoryPolicy.KEEP_LAST
     assert qos.depth == 10
     assert qos.durability == DurabilityPolicy.VOLATILE
+
+
+@pytest.mark.parametrize("name", sorted(HARDWARE_COMMANDS))
+def test_unstamped_hardware_commands_keep_the_newest_sample_only_on_both_ends(name):
+    """No stamp tells a driver a command's age: a stall must not leave old ones to re-send."""
+    topic = HARDWARE_COMMANDS[name]
+    for qos in (topic.qos, topic.publisher_qos):
+        assert (qos.reliability, qos.history, qos.depth) == (
+            ReliabilityPolicy.RELIABLE,
+            HistoryPolicy.KEEP_LAST,
+            1,
+        )
+    assert TOPICS["controller/wrench"].publisher_qos.depth == PUBLISHER_DEPTH
 
 
 def test_clock_qos_is_reliable_keep_last_1_volatile():

@@ -4,10 +4,11 @@
 uvms_controller:
   ros__parameters:
     use_sim_time: false        # the wall clock of the vehicle computer (no /clock on a vehicle)
-    scenario: paper_arc        # nominal model and control rate (100 Hz) of the vehicle
+    scenario: vehicle_arc      # the description as the model (no model error), 100 Hz
     mode: realtime             # latest inputs, own timer, input watchdog with the failsafe
-    auto_arm: false            # start disarmed: zero commands until `ros2 service call ~/arm`
+    auto_arm: false            # start disarmed: zero commands until `uvms arm controller on`
     thruster_output: pwm       # controller/thrusters: T200 ESC PWM [us] per thruster, 1500 neutral
+    joint_effort_array: true   # controller/joint_effort_array: τ_q [N m] for a forward effort controller
     frame_convention: enu      # the drivers publish REP-103 (mavros): ENU world, FLU body
     world_frame_id: odom       # the odometry's header.frame_id as the driver writes it
     body_frame_id: base_link   # its child_frame_id; also the frame_id of controller/wrench

@@ -3,10 +3,10 @@
 uvms_planner:
   ros__parameters:
     use_sim_time: false
-    scenario: paper_arc        # the article's EE path, its shape and timing
+    scenario: vehicle_arc      # the article's EE path, its shape and timing
     trajectory_anchor: ee_at_arming  # the path starts at the EE where it is at arming, turned by the vehicle's heading
     mode: realtime
-    auto_arm: false            # no references until `ros2 service call /uvms_planner/arm ...` (after the controller's)
+    auto_arm: false            # no references until `uvms arm planner on` (after the controller's)
     frame_convention: enu      # as the controller: the odometry of a REP-103 driver
     world_frame_id: odom
     body_frame_id: base_link
