@@ -38,6 +38,8 @@ class Flooder(Node):
     reach the plant's queues around the real commands of that step."""
 
     def __init__(self, count: int, floods: int, **kwargs: Any):
+        # In its own thread the flooder can fall behind the plant's states for a while (its
+        # queue keeps the newest 10): the run must be long enough for all its floods.
         super().__init__("test_flooder", **kwargs)
         self.count, self.floods = count, floods
         self.sent = 0
@@ -66,7 +68,7 @@ def test_a_flood_of_foreign_stamps_never_displaces_a_real_command_in_lockstep(ro
         PlantNode(
             context=ros.context,
             parameter_overrides=[
-                Parameter("duration_s", value=0.6),  # room for three floods (a flood is slow)
+                Parameter("duration_s", value=2.0),  # room for three floods (a flood is slow)
                 Parameter("exit_on_finish", value=False),
                 # a flooded step takes long (the plant takes and drops 2000 messages of it, in
                 # one process with the flooder): wait long, so that only a lost command misses
