@@ -61,6 +61,17 @@ fails with the node's name and its last ERROR (a plant's "aborted: diverged: ...
 then its last log lines; the bag stays readable (a killed recorder's bag is rebuilt from its
 complete chunks, uvms_analysis.salvage.recover_bag).
 
+A stop request (SIGINT, SIGTERM, SIGHUP) while a lockstep run steps (processes or composed)
+ends it the same way as its end, so that the bag holds every step up to the last: the runner
+sends END_SIGNAL (SIGUSR2, uvms_ros.process) to the plant (or the composed process), which ends
+the run at its current step as if it had finished (uvms_plant.node: the step's commands awaited,
+"finished", ``run_steps`` the steps run, the acknowledgements awaited, exit 0); the runner then
+waits for the recorder's last step (INTERRUPTED_LAST_STEP_TIMEOUT_S at most, else a warning)
+and stops the others in order. The run is still "interrupted at t = ..." (exit 130), t the
+plant's last step. A second stop request (StopRequests counts them), or a plant that has not
+ended within PLANT_END_TIMEOUT_S, stops everything at once as above; so does a request during
+the start-up or in real time.
+
 The runner's own files (logs/runner.log, parameters.yaml, metrics.json, comparison.json) on a
 full disk or a lost folder: the run fails (exit 1) with one line naming the file, after the nodes
 are stopped in order; what was recorded is kept and a second line says where (a complete bag
@@ -114,6 +125,7 @@ from uvms_bringup.processes import MODULES, NODE_NAMES, NodeProcess, describe_ex
 from uvms_bringup.progress import Progress
 from uvms_bringup.realtime_limits import RealtimeLimits, realtime_failure, realtime_report
 from uvms_ros import diagnostics as diag
+from uvms_ros.process import END_SIGNAL
 from uvms_ros.realtime import MODES
 
 # What each node publishes (msg_defs.topics): the recorder must be matched with all of it before
@@ -135,6 +147,10 @@ STARTUP_TIMEOUT_S: Final = 60.0  # each start-up stage [s of wall time]
 # Lockstep, after the plant's exit: how long to wait for the recorder to report the last step of
 # every topic before stopping planner and controller anyway (a warning) [s of wall time].
 LAST_STEP_TIMEOUT_S: Final = 30.0
+# Lockstep, a stop request while stepping: how long the plant may take to end the run at its step
+# (END_SIGNAL), then how long to wait for the recorder's last step, before the immediate stop.
+PLANT_END_TIMEOUT_S: Final = 10.0
+INTERRUPTED_LAST_STEP_TIMEOUT_S: Final = 10.0
 EXIT_FAILED: Final = 1
 EXIT_INTERRUPTED: Final = 130
 # What the runner takes as a request to stop its runs (in order): Ctrl-C, kill, a closed terminal.
@@ -143,6 +159,23 @@ STOP_SIGNALS: Final = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 class RunError(RuntimeError):
     """A run failed; the text is the whole message for the user (no traceback)."""
+
+
+class StopRequests(threading.Event):
+    """The stop event of stop_on_signals, counting the requests (a second one stops at once)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.count = 0
+
+    def set(self) -> None:
+        self.count += 1
+        super().set()
+
+
+def _requests(stop: threading.Event) -> int:
+    """How many stop requests ``stop`` has had (a plain event: at most one)."""
+    return stop.count if isinstance(stop, StopRequests) else int(stop.is_set())
 
 
 # --- one case ------------------------------------------------------------------------------------
@@ -247,6 +280,8 @@ class _Run:
         self.started_wall = time.monotonic()
         self._runner_log = self.logs / "runner.log"
         self._log_failure: str | None = None  # the first failed write of runner.log
+        # A graceful stop under way: the requests seen when the plant was asked to end.
+        self._ending: int | None = None
 
     def note(self, text: str) -> None:
         """A line in logs/runner.log: wall seconds since the start, then the text.
@@ -321,8 +356,11 @@ class _Run:
             time.sleep(0.02)
 
     def check_interrupt(self) -> None:
-        """KeyboardInterrupt on a stop request; RunError once runner.log could not be written."""
-        if self.stop_event.is_set():
+        """KeyboardInterrupt on a stop request (during a graceful stop, on a second one);
+        RunError once runner.log could not be written."""
+        if self.stop_event.is_set() and (
+            self._ending is None or _requests(self.stop_event) > self._ending
+        ):
             raise KeyboardInterrupt
         if self._log_failure is not None:
             raise RunError(self._log_failure)
@@ -525,11 +563,20 @@ class _Run:
         deadline = self.started_wall + spec.timeout()
         plant = self.processes[last]
         last_progress = 0.0
+        graceful = spec.mode == "lockstep"
         while plant.alive():
+            if graceful and self._ending is None and self.stop_event.is_set():
+                self._ending = _requests(self.stop_event)
+                deadline = min(deadline, time.monotonic() + PLANT_END_TIMEOUT_S)
+                plant.send(END_SIGNAL)
+                self.note(f"stop requested: {END_SIGNAL.name} to the {last} (end at this step)")
             self.check_interrupt()
             self.check_alive([role for role in self.processes if role != last])
             now = time.monotonic()
             if now > deadline:
+                if self._ending is not None:
+                    self.note(f"the {last} did not end within {PLANT_END_TIMEOUT_S:.0f} s")
+                    raise KeyboardInterrupt
                 raise RunError(
                     f"{spec.case}: timed out after {spec.timeout():.0f} s of wall time at "
                     f"t = {monitor.sim_time:.2f} s of {spec.duration_s:.1f} s"
@@ -549,6 +596,8 @@ class _Run:
             raise RunError(self.died_message(plant))
         if last == "plant" and spec.mode == "lockstep":
             self._wait_for_the_last_step()
+        if self._ending is not None:
+            raise KeyboardInterrupt  # the run is complete to the plant's last step, and stopped
         self.progress(spec.case, spec.duration_s, spec.duration_s, self._rtf())
 
     def _wait_for_the_last_step(self) -> None:
@@ -574,7 +623,7 @@ class _Run:
                     and self.monitor.recorder_reports("last_stamp", topics, last_ns)
                 ),
                 f"waiting for the recorder to report the last step (t = {last_ns / 1e9:.3f} s)",
-                LAST_STEP_TIMEOUT_S,
+                LAST_STEP_TIMEOUT_S if self._ending is None else INTERRUPTED_LAST_STEP_TIMEOUT_S,
                 roles=("recorder", "planner", "controller"),
             )
         except RunError as error:
@@ -782,7 +831,7 @@ def run_cases(
         RunSpec(path, name, duration, case, out, mode, timeout_s, composed, {}, limits)
         for case in cases
     ]
-    stop = threading.Event()
+    stop = StopRequests()
     progress = Progress(stream)
     outcomes: list[RunOutcome] = []
     failed = False

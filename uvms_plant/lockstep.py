@@ -6,6 +6,9 @@ Step k (t_k = k dt) is published, then the plant waits for ``controller/wrench``
 never complete a step or displace a real command there. With the pair the simulator integrates
 to t_k+1 with τ held and step k+1 is published; at t_N >= the run's duration the pair is only
 actuated (its thrust is the last ``plant/thrusters``) and the run is finished.
+:meth:`LockstepStepper.end_here` (the runner's stop request) makes the step whose state was
+published last the run's final one: its commands are still awaited and actuated, then the run is
+finished as at t_N, with ``steps_total`` the steps actually run.
 
 Before the first command, step 0 is re-published every ``republish_period_s`` (discovery takes
 time). A step whose commands have not come after ``step_timeout_s`` of wall time
@@ -149,6 +152,12 @@ class LockstepStepper:
             self.run_start = self._clock()
             actions.append(Started(self.run_start - self._waiting_since))
         return actions + self._complete(tau)
+
+    def end_here(self) -> None:
+        """Make step k (its state published, its commands awaited) the last: the run finishes
+        once they come (or once the step is missed), as at the end of its duration."""
+        if not self.over:
+            self.steps_total = self.k
 
     def watch(self) -> list[Action]:
         """The wall-clock check (call it often): re-publish step 0, or miss a step."""

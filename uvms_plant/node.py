@@ -25,7 +25,13 @@ At t_N >= the run's duration the plant publishes the final state, waits for its 
 controller's last answer is recorded), publishes ``plant/thrusters`` at t_N, stops stepping and
 reports "finished" with the step count on /diagnostics (uvms_ros.diagnostics). With
 ``exit_on_finish`` main() then waits for the subscribers' acknowledgements and exits 0 (1 after an
-abort).
+abort). On END_SIGNAL (SIGUSR2, uvms_ros.process: the runner's graceful stop, uvms_bringup.runner)
+the step whose state was published last becomes the final one (LockstepStepper.end_here): its
+commands are awaited and actuated, ``plant/thrusters`` is published at its stamp, and the run
+finishes the same way, "finished" after the steps actually run, ``run_steps`` on /diagnostics
+then equal to ``steps`` (a bag missing none of them counts no incomplete step,
+uvms_analysis.run_record). The signal is checked every 50 ms of wall time; in real time it is
+not handled.
 
 Real time (``mode: realtime``, uvms_plant.realtime): a thread of its own ticks every plant step
 on absolute wall-clock deadlines (uvms_plant.pacing; ``realtime_priority`` > 0 asks for
@@ -98,6 +104,7 @@ from uvms_ros import diagnostics as diag
 from uvms_ros.endpoints import publisher, subscription
 from uvms_ros.matching import StampMatcher, stamp_key
 from uvms_ros.parameters import declare_node_parameters, load_scenario_parameter
+from uvms_ros.process import END_SIGNAL, on_end_request
 from uvms_ros.scheduling import apply_scheduling
 from uvms_ros.spin import run_node
 
@@ -185,6 +192,7 @@ class PlantNode(Node):
         self.create_timer(p["diagnostics_period_s"], self._health.report_period, clock=steady)
 
         if self._lockstep:
+            self._end_requested = on_end_request()  # before step 0: the runner may send it then
             self._stepper = LockstepStepper(self._sim, self._dt, steps_total, p, limits)
             self._run(self._stepper.start())
             self.create_timer(_WATCH_PERIOD_S, self._watch_lockstep, clock=steady)
@@ -289,7 +297,14 @@ class PlantNode(Node):
     # --- lockstep --------------------------------------------------------------------------------
 
     def _watch_lockstep(self) -> None:
-        """Wall-clock watch: re-publish the initial state, turn a missing answer into a fault."""
+        """Wall-clock watch: re-publish the initial state, turn a missing answer into a fault;
+        END_SIGNAL ends the run at the current step."""
+        if self._end_requested.is_set() and not self._stepper.over:
+            self._end_requested.clear()
+            self._stepper.end_here()
+            self.get_logger().info(
+                f"end requested ({END_SIGNAL.name}): the run ends at step {self._stepper.k}"
+            )
         self._run(self._stepper.watch())
 
     def _run(self, actions: list[Action]) -> None:

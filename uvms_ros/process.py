@@ -6,12 +6,22 @@ inside rclpy's executor while it builds a Task, which then prints "Exception ign
 Task.__del__ ... AttributeError" on stderr at exit (seen once in the SIGINT test of the plant).
 With a handler that does nothing there, the shutdown alone ends the spin with
 ExternalShutdownException, which every main() catches: exit 0, nothing on stderr.
+
+END_SIGNAL (SIGUSR2) is the runner's request to a lockstep plant to end the run at its current
+step as if it had finished (uvms_plant.node): :func:`on_end_request` notes it in a flag that the
+node reads on its executor thread (a signal handler runs between any two bytecodes of the main
+thread, so it touches nothing else).
 """
 
 from __future__ import annotations
 
 import signal
+import threading
 from types import FrameType
+from typing import Final
+
+END_SIGNAL: Final = signal.SIGUSR2
+"""The runner's request to a lockstep plant: finish the run at the current step."""
 
 
 def shut_down_on_sigint() -> None:
@@ -21,3 +31,11 @@ def shut_down_on_sigint() -> None:
 
 def _after_rclpy_shutdown(signum: int, frame: FrameType | None) -> None:
     """Nothing to do: rclpy's handler has shut the context down already."""
+
+
+def on_end_request() -> threading.Event:
+    """An event set by END_SIGNAL from now on (main thread only; elsewhere one never set)."""
+    requested = threading.Event()
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(END_SIGNAL, lambda signum, frame: requested.set())
+    return requested

@@ -214,16 +214,7 @@ def test_a_recorder_paused_until_after_the_last_step_still_records_every_step(
         os.kill(recorder, signal.SIGSTOP)
         try:
             finished = graph_tools.wait_for(
-                lambda: next(
-                    (
-                        time.monotonic()
-                        for _, name, _, message in probe.statuses
-                        if name == "uvms_plant" and message == "finished"
-                    ),
-                    None,
-                ),
-                60,
-                "the plant to report finished",
+                lambda: _plant_finished(probe), 60, "the plant to report finished"
             )
             graph_tools.wait_for(
                 lambda: time.monotonic() >= finished + 3.0, 10, "3 s after the last step"
@@ -246,6 +237,22 @@ def test_a_recorder_paused_until_after_the_last_step_still_records_every_step(
     ):
         assert stamps[topic] >= every_step, (topic, sorted(every_step - stamps[topic])[:5])
     assert "warning" not in stderr, stderr
+
+
+def _plant_finished(probe) -> float | None:
+    """The wall time [s, monotonic] once the probe has seen the plant report "finished"."""
+    finished = ("uvms_plant", "finished")
+    if any((name, message) == finished for _, name, _, message in probe.statuses):
+        return time.monotonic()
+    return None
+
+
+def _every_step_recorded(bag: Path) -> dict:
+    """read_run's extras of ``bag``, once asserted that it holds every step of every recorded
+    topic up to the plant's last (``run_steps``)."""
+    _, extras = read_run(bag)
+    assert extras["incomplete_steps"] == 0, (extras["run_steps"], extras["missing"])
+    return extras
 
 
 def _alive(pid: int) -> bool:
@@ -333,8 +340,62 @@ def test_a_runner_stopped_by_a_signal_stops_the_run_in_order_and_closes_the_bag(
     assert "interrupted at t =" in stderr and "Traceback" not in stderr
     bag = run_dir / "bag"
     assert (bag / "metadata.yaml").is_file()
-    record, _ = read_run(bag)
-    assert record.t.size >= 50
+    # The plant ended the run at its step (uvms_bringup.runner, End): the bag holds all of it.
+    assert _every_step_recorded(bag)["run_steps"] >= 100
+
+
+def test_a_runner_stopped_while_its_recorder_is_starved_still_records_every_step(
+    tmp_path, graph_tools
+):
+    """SIGTERM to the runner while the recorder is paused (SIGSTOP, 0.4 s of steps behind: its
+    shared-memory queue overflowed), the recorder continued once the plant has ended the run
+    (reported "finished") or has gone: the plant waits for the acknowledgements and the runner
+    for the recorder's last step, so the bag holds every step to the plant's last (when planner,
+    controller and plant were stopped at once, the recorder lost the tail)."""
+    with _graph_run(graph_tools, tmp_path, 30.0) as (run, run_dir, probe):
+        graph_tools.wait_for(lambda: probe.sim_time >= 1.0, 60, "t >= 1 s")
+        recorder = graph_tools.node_pid(run_dir, "recorder")
+        plant = graph_tools.node_pid(run_dir, "plant")
+        os.kill(recorder, signal.SIGSTOP)
+        try:
+            paused_at = probe.sim_time
+            graph_tools.wait_for(lambda: probe.sim_time >= paused_at + 0.4, 30, "0.4 s paused")
+            run.send_signal(signal.SIGTERM)
+            graph_tools.wait_for(
+                lambda: _plant_finished(probe) or not _alive(plant), 60, "the plant to end"
+            )
+        finally:
+            os.kill(recorder, signal.SIGCONT)
+        _, stderr = run.communicate(timeout=120)
+    assert run.returncode == 130, stderr
+    assert "interrupted at t =" in stderr and "Traceback" not in stderr
+    assert _every_step_recorded(run_dir / "bag")["run_steps"] >= 140
+
+
+@pytest.mark.parametrize("second_request", [True, False], ids=["second_request", "plant_stuck"])
+def test_a_stop_that_cannot_end_at_the_plant_step_stops_everything_at_once(
+    tmp_path, graph_tools, second_request
+):
+    """The recorder paused for good: the plant, asked to end the run at its step, reports
+    "finished" but then waits for the recorder's acknowledgements. A second SIGTERM, or the plant
+    not gone within the runner's PLANT_END_TIMEOUT_S, stops planner, controller and plant at once
+    (the plant was still running: the runner saw it exit only once, when it stopped it), exit 130
+    and the bag closed."""
+    with _graph_run(graph_tools, tmp_path, 30.0) as (run, run_dir, probe):
+        graph_tools.wait_for(lambda: probe.sim_time >= 1.0, 60, "t >= 1 s")
+        os.kill(graph_tools.node_pid(run_dir, "recorder"), signal.SIGSTOP)  # SIGCONT: the runner
+        run.send_signal(signal.SIGTERM)
+        graph_tools.wait_for(lambda: _plant_finished(probe), 60, "the plant to report finished")
+        if second_request:
+            run.send_signal(signal.SIGTERM)
+        _, stderr = run.communicate(timeout=120)
+    assert run.returncode == 130, stderr
+    assert "interrupted at t =" in stderr and "Traceback" not in stderr
+    log = (run_dir / "logs" / "runner.log").read_text()
+    assert "stop requested: SIGUSR2 to the plant" in log
+    assert log.count("the plant exited") == 1, log
+    assert ("did not end within" in log) is not second_request, log
+    assert (run_dir / "bag" / "metadata.yaml").is_file()
 
 
 HUGE_CURRENT = "disturbances:\n  current:\n    velocity_ned_m_s: [100.0, 0.0, 0.0]\n"

@@ -148,6 +148,33 @@ def test_the_last_pair_is_actuated_not_integrated_and_the_run_finishes():
     assert stepper.offer(0, 2 * DT_NS, "w") is None
 
 
+def test_end_here_finishes_the_run_at_the_published_step_once_its_pair_comes():
+    stepper, _, _ = _stepper(steps=100)
+    stepper.start()
+    stepper.offer(0, 0, "w")
+    stepper.offer(1, 0, "e")
+    stepper.command(_tau())
+    stepper.end_here()  # step 1 published, its commands awaited
+    assert stepper.steps_total == 1 and not stepper.over
+    stepper.offer(0, DT_NS, "w")
+    assert stepper.offer(1, DT_NS, "e") == ["w", "e"]
+    actions = stepper.command(_tau(10.0))
+    assert len(actions) == 1 and isinstance(actions[0], Finished) and actions[0].k == 1
+    assert stepper.over and stepper.sim.t == pytest.approx(0.01)
+    stepper.end_here()  # once over, nothing changes
+    assert stepper.steps_total == 1
+
+
+def test_end_here_finishes_with_the_failsafe_when_the_pair_never_comes():
+    stepper, clock, _ = _stepper(steps=100)
+    stepper.start()
+    stepper.end_here()  # before the first commands: step 0 is the last
+    clock.now += 10.5
+    actions = stepper.watch()
+    assert [type(action) for action in actions] == [Republish, Missed, Finished]
+    assert actions[-1].k == 0 and stepper.over
+
+
 def test_a_diverged_state_aborts_before_it_is_published():
     stepper, _, _ = _stepper(limits=DivergenceLimits(1e3, 1e-9, 20.0, 50.0))
     stepper.start()
