@@ -640,6 +640,8 @@ class _Run:
         warnings = []
         for group in (("planner", "controller", "plant", "composed"), ("recorder",)):
             stopping = [self.processes[role] for role in group if role in self.processes]
+            if not stopping:  # composed: no recorder process of its own
+                continue
             alive = {process.role: process.alive() for process in stopping}
             for process in stopping:
                 process.request_stop()

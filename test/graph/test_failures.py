@@ -344,6 +344,22 @@ def test_a_runner_stopped_by_a_signal_stops_the_run_in_order_and_closes_the_bag(
     assert _every_step_recorded(bag)["run_steps"] >= 100
 
 
+def test_a_composed_run_stopped_by_a_signal_records_every_step_to_the_plant_last(
+    tmp_path, graph_tools
+):
+    """--composed (the four nodes in one process): SIGTERM to the runner ends the run at the
+    plant's step too (END_SIGNAL to the composed process), exit 130, the bag complete."""
+    with _graph_run(graph_tools, tmp_path, 30.0, "--composed") as (run, run_dir, probe):
+        graph_tools.wait_for(lambda: probe.sim_time >= 1.0, 60, "t >= 1 s")
+        run.send_signal(signal.SIGTERM)
+        _, stderr = run.communicate(timeout=120)
+    assert run.returncode == 130, stderr
+    assert "interrupted at t =" in stderr and "Traceback" not in stderr
+    log = (run_dir / "logs" / "runner.log").read_text()
+    assert "stop requested: SIGUSR2 to the composed" in log and "did not end" not in log, log
+    assert _every_step_recorded(run_dir / "bag")["run_steps"] >= 100
+
+
 def test_a_runner_stopped_while_its_recorder_is_starved_still_records_every_step(
     tmp_path, graph_tools
 ):
