@@ -49,6 +49,7 @@ from uvms_bringup.runner import (
     EXIT_INTERRUPTED,
     RunOutcome,
     RunSpec,
+    StopRequests,
     checked_scenario,
     os_problem,
     run_one,
@@ -367,7 +368,7 @@ def run_monte_carlo(
         f"monte carlo: {name}, {case} via the {via} loop, seeds {chosen[0]}..{chosen[-1]}, "
         f"{where} -> {out}"
     )
-    stop = threading.Event()
+    stop = StopRequests()  # a second Ctrl-C stops at once (uvms_bringup.runner, End)
     with stop_on_signals(stop):
         if cluster is None:
             outcomes = _run_here(specs, via, jobs, stop, progress)
