@@ -16,7 +16,10 @@
 * the runner killed (SIGKILL) mid-run: no node outlives it, and its domain stays leased until the
   last node is gone; the runner hung up (SIGHUP, a closed terminal), terminated (SIGTERM, what a
   CI `timeout` sends) or interrupted (SIGINT): the run stops in order, the bag closed, exit 130,
-  and the domain stays leased until every node is gone.
+  and the domain stays leased until every node is gone; the plant ends the run at its step
+  first, so the bag holds every step to its last (also with the recorder paused at the stop,
+  and composed); a second SIGTERM, or a plant that cannot end (its recorder paused for good),
+  stops everything at once.
 """
 
 from __future__ import annotations
