@@ -119,17 +119,9 @@ def _stream_qos() -> QoSProfile:
     )
 
 
-def _command_array_qos() -> QoSProfile:
-    """Reliable (a reliable or best-effort driver subscription matches), keep-last 1."""
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=1,
-        reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.VOLATILE,
-    )
-
-
-def _clock_qos() -> QoSProfile:
+def _newest_only_qos() -> QoSProfile:
+    """Reliable (reliable and best-effort subscriptions match), keep-last 1, volatile: /clock
+    and the unstamped command arrays, where only the newest sample is worth anything."""
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
         depth=1,
@@ -147,7 +139,7 @@ _EVERY_STEP: Final = "once per control step (lockstep: stamped t_k of the step)"
 CLOCK: Final = Topic(
     name="/clock",
     msg_type=Clock,
-    qos=_clock_qos(),
+    qos=_newest_only_qos(),
     frame_id=None,
     description="simulated time t_k [s] (plant -> all, sim time only)",
     rate_hint="once per plant step",
@@ -296,7 +288,7 @@ CONTROLLER_INTERNALS: Final = Topic(
 THRUSTER_COMMAND: Final = Topic(
     name="controller/thrusters",
     msg_type=Float64MultiArray,
-    qos=_command_array_qos(),
+    qos=_newest_only_qos(),
     frame_id=None,
     description=(
         "per-thruster command in the description's thruster order: τ_v allocated with saturation "
@@ -310,7 +302,7 @@ THRUSTER_COMMAND: Final = Topic(
 JOINT_EFFORT_ARRAY: Final = Topic(
     name="controller/joint_effort_array",
     msg_type=Float64MultiArray,
-    qos=_command_array_qos(),
+    qos=_newest_only_qos(),
     frame_id=None,
     description=(
         "joint torque command τ_q [N m] in the description's joint order, for ros2_control's "
