@@ -12,9 +12,9 @@ the same commands.
 Watchdog (wall clock): when no valid wrench came for ``wrench_timeout_s`` (the controller stopped,
 the link dropped), the neutral command (0 N / 1500 us) goes out every ``wrench_timeout_s`` until
 wrenches come again, and /diagnostics reports STALE. A wrench that breaks the contract (frame,
-NaN), or whose stamp is more than ``wrench_timeout_s`` old or ahead on the node's clock (a late,
-replayed or forged command), is refused, counted and reported (WARN); nothing is published for
-it.
+NaN), or whose stamp is more than ``wrench_timeout_s`` old or ahead on the node's clock or older
+than the last one (a late, replayed or forged command: uvms_ros.inputs.LatestInput.offer_fresh),
+is refused, counted and reported (WARN); nothing is published for it.
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ from msg_defs.topics import DIAGNOSTICS, THRUSTER_COMMAND, WRENCH_COMMAND
 from uvms_model.config_reader import choice, positive, text
 from uvms_ros import diagnostics as diag
 from uvms_ros.endpoints import publisher, subscription
+from uvms_ros.inputs import LatestInput
 from uvms_ros.parameters import ParameterError, declare_node_parameters, load_scenario_parameter
 from uvms_ros.realtime import FRAME_PARAMETERS, wire_frames
 from uvms_ros.spin import run_node
@@ -85,7 +86,12 @@ class AllocatorNode(Node):
         self._commands: ThrusterCommands = commands
         self._frames = wire_frames(p.values)
         self._neutral = self._message(np.zeros(6))
-        self._allocated = self._rejected = self._neutral_sent = 0
+        self._allocated = self._neutral_sent = 0
+        timeout_ns = round(p["wrench_timeout_s"] * 1e9)
+        # the wrench as a command input: refused when too old, ahead or out of order
+        self._wrench: LatestInput[np.ndarray] = LatestInput(
+            WRENCH_COMMAND.name, timeout_ns, timeout_ns
+        )
         self._last_wrench = time.monotonic()
         self._stale = False
         self._pub = publisher(self, THRUSTER_COMMAND)
@@ -108,26 +114,22 @@ class AllocatorNode(Node):
     def _on_wrench(self, msg: Any) -> None:
         try:
             tau_v = wrench_command_from_msg(msg, self._frames)
-            self._check_age(stamp_to_nanoseconds(msg.header.stamp))
         except MessageError as error:
-            self._rejected += 1
-            self._health.event(diag.Level.WARN, f"rejected: {error}")
-            return
+            self._wrench.reject("contract", str(error))
+        else:
+            stamp_ns = stamp_to_nanoseconds(msg.header.stamp)
+            if self._wrench.offer_fresh(tau_v, stamp_ns, self.get_clock().now().nanoseconds):
+                self._allocate(tau_v)
+                return
+        self._health.event(diag.Level.WARN, f"rejected: {self._wrench.last_refusal}")
+
+    def _allocate(self, tau_v: np.ndarray) -> None:
         self._pub.publish(self._message(tau_v))
         self._allocated += 1
         self._last_wrench = time.monotonic()
         if self._stale or self._allocated == 1:
             self._stale = False
             self._health.set_condition(diag.Level.OK, "allocating")
-
-    def _check_age(self, stamp_ns: int) -> None:
-        """A wrench stamped more than wrench_timeout_s before or after now is not applied."""
-        age_s = (self.get_clock().now().nanoseconds - stamp_ns) / 1e9
-        limit = self._params["wrench_timeout_s"]
-        if abs(age_s) > limit:
-            where = "old" if age_s > 0 else "ahead of the clock"
-            problem = f"{abs(age_s):.3f} s {where} (> {limit} s)"
-            raise MessageError(WRENCH_COMMAND.name, "header.stamp", problem)
 
     def _watchdog(self) -> None:
         if time.monotonic() - self._last_wrench < self._params["wrench_timeout_s"]:
@@ -146,7 +148,7 @@ class AllocatorNode(Node):
     def _values(self) -> dict[str, object]:
         return {
             "allocated": self._allocated,
-            diag.REJECTED: self._rejected,
+            diag.REJECTED: self._wrench.refused_total,
             "neutral_sent": self._neutral_sent,
             "thruster_output": self._params["thruster_output"],
         }

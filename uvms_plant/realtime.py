@@ -44,7 +44,7 @@ from .lockstep import Settings
 from .simulator import PlantSimulator
 
 _NS = 1_000_000_000
-TOO_OLD = "stamp older than command_timeout_s"
+TOO_OLD = "stamp older than command_timeout_s"  # the refusal's name on /diagnostics
 
 
 @dataclass(frozen=True)
@@ -143,13 +143,7 @@ class RealtimeStepper:
     def offer(self, tau: np.ndarray, stamp_ns: int) -> bool:
         """A command pair τ (6 + n,) stamped ``stamp_ns``: adopted, or refused and counted."""
         self._read_limits()
-        now = self.now_ns
-        age = now - stamp_ns
-        if age > self.commands.timeout_ns:
-            limit = self.commands.timeout_ns / _NS
-            self.commands.reject(TOO_OLD, f"commands: stamp {age / _NS:.3f} s old (> {limit} s)")
-            return False
-        return self.commands.offer(tau, stamp_ns, now)
+        return self.commands.offer_fresh(tau, stamp_ns, self.now_ns, TOO_OLD)
 
     def release(self) -> None:
         """Start the plant's clock (at 0: the next tick is control step 0)."""

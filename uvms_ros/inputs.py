@@ -10,7 +10,8 @@ A sample is refused, counted under its reason, and never adopted when
 * its content breaks the contract (the shell's conversion failed: :meth:`LatestInput.reject`);
 * its stamp is ahead of now by more than ``future_tolerance_ns`` (a clock that is wrong, or a
   forged message: adopting it would make every true sample look old);
-* its stamp is older than the sample held (out of order: a late state is worth nothing).
+* its stamp is older than the sample held (out of order: a late state is worth nothing);
+* for a command (:meth:`LatestInput.offer_fresh`), its stamp is already older than its timeout.
 Before its clock runs (a node on sim time that has heard no /clock past 0 reads 0) every stamp
 looks ahead of it: that is the start-up, not a forged stamp, so while :func:`clock_started` is
 false a node adopts no input and refuses none (:meth:`LatestInput.offer_when_running` counts
@@ -30,6 +31,7 @@ T = TypeVar("T")
 
 STAMP_AHEAD = "stamp ahead of the clock"
 OUT_OF_ORDER = "stamp older than the latest"
+TOO_OLD = "stamp older than the timeout"
 
 
 @dataclass(frozen=True)
@@ -71,6 +73,17 @@ class LatestInput(Generic[T]):
         self.latest = Sample(value, stamp_ns, now_ns)
         self.accepted += 1
         return True
+
+    def offer_fresh(self, value: T, stamp_ns: int, now_ns: int, too_old: str = TOO_OLD) -> bool:
+        """:meth:`offer` for a command: also refused when it is already older than
+        ``timeout_ns`` on arrival (it would be applied late, or replayed), counted under
+        ``too_old`` (the node's name of its timeout, on /diagnostics)."""
+        age = now_ns - stamp_ns
+        if age > self.timeout_ns:
+            limit = self.timeout_ns / 1e9
+            self.reject(too_old, f"{self.name}: stamp {age / 1e9:.3f} s old (> {limit:g} s)")
+            return False
+        return self.offer(value, stamp_ns, now_ns)
 
     def offer_when_running(self, value: T, stamp_ns: int, now_ns: int) -> bool | None:
         """:meth:`offer` once the node's clock runs; before (:func:`clock_started` false) the

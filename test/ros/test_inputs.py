@@ -5,6 +5,7 @@ import pytest
 from uvms_ros.inputs import (
     OUT_OF_ORDER,
     STAMP_AHEAD,
+    TOO_OLD,
     LatestInput,
     clock_started,
     stale_inputs,
@@ -79,3 +80,13 @@ def test_before_the_clock_runs_a_stamp_ahead_is_counted_apart_and_never_refused(
     assert item.refused[STAMP_AHEAD] == 1 and item.latest is None
     assert item.offer_when_running("now", 1_000_000_000, 1_000_000_000) is True
     assert item.latest is not None and item.latest.value == "now"
+
+
+def test_a_command_already_older_than_its_timeout_is_refused_on_arrival():
+    commands = LatestInput("commands", timeout_ns=100, future_tolerance_ns=10)
+    assert not commands.offer_fresh("late", stamp_ns=1_000, now_ns=1_101)
+    assert commands.refused[TOO_OLD] == 1 and commands.latest is None
+    assert commands.last_refusal == "commands: stamp 0.000 s old (> 1e-07 s)"
+    assert commands.offer_fresh("on time", stamp_ns=1_000, now_ns=1_100)
+    assert not commands.offer_fresh("ahead", stamp_ns=1_200, now_ns=1_100)
+    assert commands.refused[STAMP_AHEAD] == 1 and commands.latest.value == "on time"
