@@ -9,6 +9,7 @@ published.
 
 from __future__ import annotations
 
+import os
 import threading
 from pathlib import Path
 from typing import Any
@@ -27,6 +28,7 @@ from uvms_plant.node import ABORTED_EXIT_CODE, PlantNode
 from uvms_ros import diagnostics as diag
 from uvms_ros.endpoints import publisher, subscription
 from uvms_ros.matching import stamp_key
+from uvms_ros.process import END_SIGNAL
 
 JOINTS = load_scenario(scenario_path("paper_arc")).description.arm_joints
 DT_NS = 10_000_000
@@ -38,21 +40,18 @@ class Flooder(Node):
     reach the plant's queues around the real commands of that step."""
 
     def __init__(self, count: int, floods: int, **kwargs: Any):
-        # In its own thread the flooder can fall behind the plant's states for a while (its
-        # queue keeps the newest 10): the run must be long enough for all its floods.
         super().__init__("test_flooder", **kwargs)
         self.count, self.floods = count, floods
         self.sent = 0
-        self._flooded: set[int] = set()
+        self.flooded: list[int] = []  # the stamps [ns] of the states flooded, once sent
         self._wrench = publisher(self, WRENCH_COMMAND)
         self._effort = publisher(self, JOINT_EFFORT_COMMAND)
         subscription(self, ODOMETRY, self._on_state)
 
     def _on_state(self, msg: Any) -> None:
         key = stamp_key(msg.header.stamp)
-        if len(self._flooded) >= self.floods or key in self._flooded:
+        if len(self.flooded) >= self.floods or key in self.flooded:
             return  # enough floods, or a re-published state
-        self._flooded.add(key)
         tau = np.full(9, 50.0)
         for i in range(self.count):
             stamp = nanoseconds_to_stamp(key + 1 + i)  # never a step's stamp
@@ -60,6 +59,7 @@ class Flooder(Node):
             self._wrench.publish(wrench)
             self._effort.publish(effort)
         self.sent += self.count
+        self.flooded.append(key)
 
 
 def test_a_flood_of_foreign_stamps_never_displaces_a_real_command_in_lockstep(ros: Any) -> None:
@@ -68,7 +68,10 @@ def test_a_flood_of_foreign_stamps_never_displaces_a_real_command_in_lockstep(ro
         PlantNode(
             context=ros.context,
             parameter_overrides=[
-                Parameter("duration_s", value=2.0),  # room for three floods (a flood is slow)
+                # longer than it takes: the run is ended (END_SIGNAL) once the floods are out. A
+                # flood is slow and, in its own thread, the flooder falls behind the plant's states
+                # by a machine-dependent amount (a 2 s run saw two floods on CI)
+                Parameter("duration_s", value=60.0),
                 Parameter("exit_on_finish", value=False),
                 # a flooded step takes long (the plant takes and drops 2000 messages of it, in
                 # one process with the flooder): wait long, so that only a lost command misses
@@ -88,8 +91,17 @@ def test_a_flood_of_foreign_stamps_never_displaces_a_real_command_in_lockstep(ro
     executor.add_node(flooder)
     thread = threading.Thread(target=executor.spin, daemon=True)
     thread.start()
+
+    def steps_past_the_last_flood() -> int:
+        states = listener.by_stamp("odometry")
+        return sum(1 for key in states if key > flooder.flooded[-1])
+
     try:
-        ros.spin_until(plant.done.done, 120.0, "the end of the run")
+        ros.spin_until(lambda: len(flooder.flooded) == 3, 60.0, "three floods")
+        # the flooded commands reach the plant around its next steps: let 20 more go by
+        ros.spin_until(lambda: steps_past_the_last_flood() >= 20, 60.0, "20 steps after them")
+        os.kill(os.getpid(), END_SIGNAL)  # the plant's graceful end (the runner's stop)
+        ros.spin_until(plant.done.done, 60.0, "the end of the run")
     finally:
         executor.shutdown()
         thread.join(timeout=5.0)
