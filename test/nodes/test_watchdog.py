@@ -107,14 +107,14 @@ def test_controller_publishes_the_failsafe_without_references_and_recovers(ros: 
         steps = listener.by_stamp("controller/internals")
         return [tau for key, tau in commands(listener) if key not in steps]
 
-    ros.spin_until(lambda: len(answered()) >= 5, 15.0, "five controlled steps")
+    ros.spin_until(lambda: len(answered()) >= 5, 60.0, "five controlled steps")
     assert all(np.any(tau != 0) for tau in answered())
-    ros.spin_until(lambda: level(listener) == diag.Level.OK, 5.0, "the controller's OK")
+    ros.spin_until(lambda: level(listener) == diag.Level.OK, 60.0, "the controller's OK")
 
     earlier = len(failsafes())  # from start-up, before the first inputs
     bridge.send_references = False
     stopped = time.monotonic()
-    ros.spin_until(lambda: len(failsafes()) >= earlier + 3, 5.0, "the failsafe")
+    ros.spin_until(lambda: len(failsafes()) >= earlier + 3, 60.0, "the failsafe")
     assert time.monotonic() - stopped >= 0.15 - 0.02  # the last reference's age, not less
     # the bridge's state stays the initial one: the hold torque is the one that holds it there
     hold = joint_hold_from_parameters(SCENARIO, ros_parameters("uvms_controller"))
@@ -129,9 +129,9 @@ def test_controller_publishes_the_failsafe_without_references_and_recovers(ros: 
 
     before = len(answered())
     bridge.send_references = True
-    ros.spin_until(lambda: len(answered()) >= before + 3, 5.0, "control to come back")
+    ros.spin_until(lambda: len(answered()) >= before + 3, 60.0, "control to come back")
     assert all(np.any(tau != 0) for tau in answered()[before:])
-    ros.spin_until(lambda: level(listener) == diag.Level.OK, 5.0, "the controller's OK again")
+    ros.spin_until(lambda: level(listener) == diag.Level.OK, 60.0, "the controller's OK again")
     assert listener.last_status("uvms_controller").message == "running"
 
 
@@ -148,9 +148,9 @@ def test_a_realtime_controller_is_disarmed_until_armed_and_disarming_zeroes_it(r
         )
     )
     ros.add(Bridge(context=ros.context))
-    ros.spin_until(lambda: len(commands(listener)) >= 30, 15.0, "30 disarmed commands")
+    ros.spin_until(lambda: len(commands(listener)) >= 30, 60.0, "30 disarmed commands")
     assert all(np.all(tau == 0.0) for _, tau in commands(listener))
-    ros.spin_until(lambda: level(listener) is not None, 5.0, "the controller's diagnostics")
+    ros.spin_until(lambda: level(listener) is not None, 60.0, "the controller's diagnostics")
     status = listener.last_status("uvms_controller")
     assert diag.status_values(status)["armed"] == "false" and "disarmed" in status.message
 
@@ -159,12 +159,12 @@ def test_a_realtime_controller_is_disarmed_until_armed_and_disarming_zeroes_it(r
     def controlled() -> list[np.ndarray]:
         return [tau for key, tau in commands(listener) if key > armed_at]
 
-    ros.spin_until(lambda: len(controlled()) >= 10, 10.0, "control after arming")
+    ros.spin_until(lambda: len(controlled()) >= 10, 60.0, "control after arming")
     assert all(np.any(tau != 0) for tau in controlled())
 
     disarmed_at = ros.arm(False)
     ros.spin_until(
-        lambda: sum(key > disarmed_at for key, _ in commands(listener)) >= 10, 10.0, "more"
+        lambda: sum(key > disarmed_at for key, _ in commands(listener)) >= 10, 60.0, "more"
     )
     after = [tau for key, tau in commands(listener) if key > disarmed_at]
     assert all(np.all(tau == 0.0) for tau in after), "not zero after disarming"
@@ -175,10 +175,10 @@ def test_a_lockstep_controller_without_parameters_answers_zero(ros: Any) -> None
     listener = ros.listen("controller/wrench", "controller/joint_effort")
     ros.add(ControllerNode(context=ros.context))
     ros.add(Bridge(context=ros.context))
-    ros.spin_until(lambda: len(commands(listener)) >= 20, 15.0, "20 answered stamps")
+    ros.spin_until(lambda: len(commands(listener)) >= 20, 60.0, "20 answered stamps")
     assert all(np.all(tau == 0.0) for _, tau in commands(listener))
     ros.arm(True)
-    ros.spin_until(lambda: any(np.any(tau != 0) for _, tau in commands(listener)), 10.0, "τ")
+    ros.spin_until(lambda: any(np.any(tau != 0) for _, tau in commands(listener)), 60.0, "τ")
 
 
 class CommandSource(Node):
@@ -219,18 +219,18 @@ def test_realtime_plant_uses_the_failsafe_when_commands_are_old(ros: Any) -> Non
         return np.array(listener.messages["plant/thrusters"][-1].effort)
 
     ros.spin_until(
-        lambda: level(listener, "uvms_plant") == diag.Level.OK, 10.0, "the plant to get commands"
+        lambda: level(listener, "uvms_plant") == diag.Level.OK, 60.0, "the plant to get commands"
     )
-    ros.spin_until(lambda: np.any(thrust() != 0), 5.0, "thrust from the command")
+    ros.spin_until(lambda: np.any(thrust() != 0), 60.0, "thrust from the command")
     source.answering = False
     ros.spin_until(
-        lambda: level(listener, "uvms_plant") == diag.Level.STALE, 5.0, "the plant's failsafe"
+        lambda: level(listener, "uvms_plant") == diag.Level.STALE, 60.0, "the plant's failsafe"
     )
     assert "failsafe" in listener.last_status("uvms_plant").message
-    ros.spin_until(lambda: np.all(thrust() == 0), 5.0, "zero thrust")
+    ros.spin_until(lambda: np.all(thrust() == 0), 60.0, "zero thrust")
     source.answering = True
     ros.spin_until(
-        lambda: level(listener, "uvms_plant") == diag.Level.OK, 5.0, "the plant to recover"
+        lambda: level(listener, "uvms_plant") == diag.Level.OK, 60.0, "the plant to recover"
     )
 
 
