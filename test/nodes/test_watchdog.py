@@ -18,6 +18,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from msg_defs.convert import (
+    nanoseconds_to_stamp,
     reference_to_messages,
     state_to_messages,
     tau_from_messages,
@@ -44,14 +45,19 @@ from uvms_ros.endpoints import publisher
 SCENARIO = load_scenario(scenario_path("paper_arc"))
 JOINTS = SCENARIO.description.arm_joints
 
+DT_NS = round(1e9 / SCENARIO.control_rate_hz)  # one control period
+
 
 class Bridge(Node):
-    """Stands in for a vehicle and a planner in real time: state and references every 20 ms of
-    wall time, stamped with the bridge's clock (as drivers do)."""
+    """Stands in for a vehicle and a planner: state and references every 20 ms of wall time,
+    stamped with the bridge's clock (as drivers do, real time), or with ``lockstep`` stamped as a
+    lockstep plant does, one control period after the last (its first stamp the clock's)."""
 
-    def __init__(self, **kwargs: Any):
+    def __init__(self, lockstep: bool = False, **kwargs: Any):
         super().__init__("test_bridge", **kwargs)
         self.send_references = True
+        self._lockstep = lockstep
+        self._last_ns: int | None = None
         self._pubs = [
             publisher(self, topic)
             for topic in (ODOMETRY, JOINT_STATES, VEHICLE_REFERENCE, JOINT_REFERENCE, EE_REFERENCE)
@@ -61,7 +67,11 @@ class Bridge(Node):
         self.create_timer(0.02, self._tick)
 
     def _tick(self) -> None:
-        stamp = self.get_clock().now().to_msg()
+        now = self.get_clock().now().nanoseconds
+        if self._lockstep and self._last_ns is not None:
+            now = self._last_ns + DT_NS  # consecutive steps, whatever the timer's jitter
+        self._last_ns = now
+        stamp = nanoseconds_to_stamp(now)
         messages = list(state_to_messages(SCENARIO.initial_state, JOINTS, stamp))
         if self.send_references:
             messages += reference_to_messages(self._reference, JOINTS, stamp)
@@ -174,7 +184,9 @@ def test_a_lockstep_controller_without_parameters_answers_zero(ros: Any) -> None
     """The executable's defaults (lockstep, auto_arm false): every stamp answered with τ = 0."""
     listener = ros.listen("controller/wrench", "controller/joint_effort")
     ros.add(ControllerNode(context=ros.context))
-    ros.add(Bridge(context=ros.context))
+    # lockstep stamps: with the wall clock's, a tick late by 10 ms is a stamp more than three
+    # control periods past the last answer, refused as a forged one (uvms_ros.answers)
+    ros.add(Bridge(lockstep=True, context=ros.context))
     ros.spin_until(lambda: len(commands(listener)) >= 20, 60.0, "20 answered stamps")
     assert all(np.all(tau == 0.0) for _, tau in commands(listener))
     ros.arm(True)
