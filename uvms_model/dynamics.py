@@ -75,7 +75,8 @@ class Dynamics:
 
         Body i sits on joint j_i at the constant placement jMh_i, so its twist, bias acceleration
         and Jacobian in its hydro frame are Ad(hMj_i) times the joint's (LOCAL); Ad, M_A, D_L, D_Q
-        become block-diagonal (6b, 6b) matrices or 6b-vectors built once here.
+        become block-diagonal (6b, 6b) matrices or 6b-vectors built once here, and the bilinear
+        velocity products and the cross-flow drag matrices on them.
         """
         model, b = self.model, len(self._frames)
         self._joints = [int(model.frames[f].parentJoint) for f in self._frames]
@@ -85,26 +86,40 @@ class Dynamics:
             blk = slice(6 * i, 6 * i + 6)
             Ad[blk, blk] = model.frames[fid].placement.inverse().action
             M_A[blk, blk] = self._M_A[i]
-        self._Ad = Ad
-        self._M_A_stacked = M_A
         self._M_A_Ad = M_A @ Ad
+        self._K_and_M_A_K = np.vstack([Ad, self._M_A_Ad])  # stacked joint Jacobians ↦ [K; M_A K]
         self._D_L_stacked = self._D_L.reshape(-1)
         self._D_Q_stacked = self._D_Q.reshape(-1)
-        # v ↦ crm(v) = [[S(ω), S(u)], [0, S(ω)]] (the motion cross product v×) as v @ this.
+        self._zeta_pair = np.zeros((model.nv, 2))  # [ζ − ζ_c, ζ], filled by terms
+        # The velocity products of body i are bilinear in y = v_r,i and [y, v_i] (v_i = y + v_c,i):
+        #   M_A crm(y) v_c − crm(y)ᵀ M_A y = Σ_kl y_k (v_l M_A crm(e_k)[:, l]
+        #                                           − y_l (crm(e_k)ᵀ M_A)[:, l])
+        # (crm(y) y = 0, crm(v) = [[S(ω), S(u)], [0, S(ω)]] the motion cross product v×), so one
+        # matrix maps the outer products y_k [y, v]_l of all bodies (72 per body, index
+        # 12 k + 2 l + column) to them; its last 2b columns pick y_1² + y_2² and y_4² + y_5²,
+        # the squared normal speeds |v_n|², |ω_n|² of the cross-flow drag.
         crm = np.zeros((6, 6, 6))
         for k in range(6):
             e = np.zeros(6)
             e[k] = 1.0
             S_u, S_w = pin.skew(e[:3]), pin.skew(e[3:])
             crm[k] = np.block([[S_w, S_u], [np.zeros((3, 3)), S_w]])
-        self._crm_map = crm.reshape(6, 36)
-        # Cross-flow: |v_n| and |ω_n| per body as sqrt(P (v ∘ v)), P (2b, 6b) sums the y, z pairs.
-        P = np.zeros((2 * b, 6 * b))
+        products = np.zeros((b, 6, 6, 2, 8 * b))  # [i, k, l, column, output]
         for i in range(b):
-            P[2 * i, [6 * i + 1, 6 * i + 2]] = 1.0
-            P[2 * i + 1, [6 * i + 4, 6 * i + 5]] = 1.0
-        self._normal_pairs = P
-        self._cross_flow_stacked = self._cross_flow.reshape(-1)
+            out = slice(6 * i, 6 * i + 6)
+            for k in range(6):
+                products[i, k, :, 0, out] = -(crm[k].T @ self._M_A[i]).T
+                products[i, k, :, 1, out] = (self._M_A[i] @ crm[k]).T
+            for k, pair in ((1, 0), (2, 0), (4, 1), (5, 1)):
+                products[i, k, k, 0, 6 * b + 2 * i + pair] = 1.0
+        self._products = products.reshape(72 * b, 8 * b)
+        # Cross-flow: the drag coefficients k_v |v_n| on v_r,y, v_r,z and k_w |ω_n| on ω_y, ω_z
+        # as [|v_n|, |ω_n|] of every body (2b,) times this (2b, 6b).
+        cross_flow = np.zeros((2 * b, 6 * b))
+        for i in range(b):
+            cross_flow[2 * i, [6 * i + 1, 6 * i + 2]] = self._cross_flow[i, 0]
+            cross_flow[2 * i + 1, [6 * i + 4, 6 * i + 5]] = self._cross_flow[i, 1]
+        self._cross_flow_map = cross_flow
         # Buoyancy of body i = the weight of a point mass ρV_i at its CB under reversed gravity,
         # so that Pinocchio's generalized gravity of this second model is −Σ J_iᵀ w_b,i.
         buoyant = pin.Model(model)
@@ -140,36 +155,36 @@ class Dynamics:
         v_current_ned (3,) [m/s]: the ocean current in NED (default: none). The same terms as
         :meth:`terms_reference`, all bodies at once on stacked 6b-vectors (K: the (6b, nv)
         stacked hydro-frame Jacobians): v_r = K (ζ − ζ_c) with ζ_c = [R_Bᵀ V_c; 0] (a uniform
-        current is a translation of the whole system), v_c,i = (K ζ_c)_i, a_r = a + crm(v_r) v_c,
-        the Coriolis term −crm(v_r)ᵀ M_A v_r (= Fossen's m2c), buoyancy as Pinocchio's gravity
-        of point masses ρV_i at the CBs under reversed gravity.
+        current is a translation of the whole system) and v = K ζ in one product, the velocity
+        products M_A (ω × v_c) − crm(v_r)ᵀ M_A v_r (Fossen's m2c) and the squared normal speeds
+        of the cross-flow drag as one matrix on the outer products of v_r and [v_r, v]
+        (_setup_stacked), buoyancy as Pinocchio's gravity of point masses ρV_i at the CBs under
+        reversed gravity.
         """
         model, data = self.model, self.data
         pin.computeAllTerms(model, data, q_pin, zeta)
         joints = self._joints
-        K = self._Ad @ np.concatenate(
+        K_and_M_A_K = self._K_and_M_A_K @ np.concatenate(
             [pin.getJointJacobian(model, data, j, _LOCAL) for j in joints]
         )
-        a = self._M_A_Ad @ np.concatenate(
-            [pin.getAcceleration(model, data, j).vector for j in joints]
-        )
-        M_A = self._M_A_stacked
-        M = data.M + K.T @ (M_A @ K)
-        v_r = K @ zeta
+        b = len(joints)
+        K = K_and_M_A_K[: 6 * b]
+        velocities = self._zeta_pair
+        velocities[:] = zeta[:, None]
         if v_current_ned is not None:
             # data.J: WORLD Jacobians; its block [:3, :3] is the vehicle's R_B (body -> NED).
-            v_c = K[:, :3] @ (data.J[:3, :3].T @ v_current_ned)
-            v_r = v_r - v_c
-        b = len(joints)
-        crm = (v_r.reshape(b, 6) @ self._crm_map).reshape(b, 6, 6)  # crm(v_r,i) per body
-        if v_current_ned is not None:
-            a = a + M_A @ np.matmul(crm, v_c.reshape(b, 6, 1)).reshape(-1)
-        # −crm(v_r)ᵀ M_A v_r, as the row vector (M_A v_r)ᵀ crm(v_r) per body
-        coriolis = np.matmul((M_A @ v_r).reshape(b, 1, 6), crm).reshape(-1)
-        speeds = np.sqrt(self._normal_pairs @ (v_r * v_r))
+            velocities[:3, 0] -= data.J[:3, :3].T @ v_current_ned
+        v_pair = K @ velocities  # [v_r, v] (6b, 2)
+        v_r = v_pair[:, 0]
+        outer = v_r.reshape(b, 6, 1, 1) * v_pair.reshape(b, 1, 6, 2)
+        products = outer.reshape(-1) @ self._products
         drag = self._D_L_stacked + self._D_Q_stacked * np.abs(v_r)
-        drag += (self._cross_flow_stacked * speeds) @ self._normal_pairs
-        wrench = a - coriolis + drag * v_r
+        drag += np.sqrt(products[6 * b :]) @ self._cross_flow_map
+        accelerations = np.concatenate(
+            [pin.getAcceleration(model, data, j).vector for j in joints]
+        )
+        wrench = self._M_A_Ad @ accelerations + products[: 6 * b] + drag * v_r
+        M = data.M + K.T @ K_and_M_A_K[6 * b :]
         n = (
             data.nle
             + self._joint_damping * zeta
