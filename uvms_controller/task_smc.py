@@ -127,7 +127,6 @@ class TaskSpaceSmc(Controller):
         self._nv = self._dynamics.nv
         B_v = nominal.thruster_allocation().actuated_directions
         self._actuation: np.ndarray | None = None  # P; None for a fully actuated vehicle (P = I)
-        self._identity = np.eye(self._nv)
         if B_v.shape[1] < 6:
             P = np.eye(self._nv)
             P[:6, :6] = B_v @ B_v.T
@@ -165,15 +164,13 @@ class TaskSpaceSmc(Controller):
         J = ee.J
         JM_inv = J @ M_inv
         P = self._actuation
-        JM_inv_P, PJ_t = (JM_inv, J.T) if P is None else (JM_inv @ P, P @ J.T)
         eps, lam = g.mobility_epsilon, g.mobility_lambda_max
         if P is None:  # J M̂⁻¹ Jᵀ is symmetric (to rounding; its lower triangle is read)
-            Lam = damped_pinv_symmetric(JM_inv @ J.T, eps, lam)
+            PJ_t = J.T
+            Lam = damped_pinv_symmetric(JM_inv @ PJ_t, eps, lam)
         else:
-            Lam = damped_pinv(JM_inv_P @ J.T, None, eps, lam)
-        mu = Lam @ (JM_inv @ n - ee.Jdot_zeta)
-        F = Lam @ (a_c + g.k_s * s + g.gamma * boundary_layer(s, g.phi)) + mu
-
+            PJ_t = P @ J.T
+            Lam = damped_pinv(JM_inv @ P @ J.T, None, eps, lam)
         zeta_err = reference.zeta_r - zeta
         lim = g.null_integral_limit
         self._null_int = np.minimum(np.maximum(self._null_int + zeta_err * dt, -lim), lim)
@@ -185,5 +182,9 @@ class TaskSpaceSmc(Controller):
             + g.gamma_n * boundary_layer(zeta_err, g.phi_n)
         )
         tau_0 = M @ accel_0 + n
-        N_d = (self._identity if P is None else P) - PJ_t @ Lam @ JM_inv_P
-        return PJ_t @ F + N_d @ tau_0, s, e
+        if P is not None:
+            tau_0 = P @ tau_0
+        # τ = P Jᵀ F + N_d τ_0 with F and N_d of the module docstring, as matrix-vector products
+        # only: P Jᵀ Λ̂ (ẍ_c + K_s s + Γ sat(s/Φ) + J M̂⁻¹ (n̂ − P τ_0) − J̇ ζ) + P τ_0.
+        task = a_c + g.k_s * s + g.gamma * boundary_layer(s, g.phi) - ee.Jdot_zeta
+        return PJ_t @ (Lam @ (task + JM_inv @ (n - tau_0))) + tau_0, s, e
