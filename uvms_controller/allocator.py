@@ -20,6 +20,7 @@ is refused, counted and reported (WARN); nothing is published for it.
 from __future__ import annotations
 
 import time
+from functools import partial
 from typing import Any, Final
 
 import numpy as np
@@ -35,6 +36,7 @@ from msg_defs.convert import (
 from msg_defs.topics import DIAGNOSTICS, THRUSTER_COMMAND, WRENCH_COMMAND
 from uvms_model.config_reader import choice, positive, text
 from uvms_ros import diagnostics as diag
+from uvms_ros.clock import now_stamp
 from uvms_ros.endpoints import publisher, subscription
 from uvms_ros.inputs import LatestInput
 from uvms_ros.parameters import ParameterError, declare_node_parameters, load_scenario_parameter
@@ -97,7 +99,10 @@ class AllocatorNode(Node):
         self._pub = publisher(self, THRUSTER_COMMAND)
         subscription(self, WRENCH_COMMAND, self._on_wrench, latest=True)
         self._health = diag.Health(
-            self.get_name(), publisher(self, DIAGNOSTICS).publish, self._stamp, self._values
+            self.get_name(),
+            publisher(self, DIAGNOSTICS).publish,
+            partial(now_stamp, self),
+            self._values,
         )
         self._health.set_condition(diag.Level.OK, "waiting for controller/wrench")
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -141,9 +146,6 @@ class AllocatorNode(Node):
             self._health.set_condition(diag.Level.STALE, reason)
         self._pub.publish(self._neutral)
         self._neutral_sent += 1
-
-    def _stamp(self) -> Any:
-        return self.get_clock().now().to_msg()
 
     def _values(self) -> dict[str, object]:
         return {

@@ -58,11 +58,11 @@ A backward jump of the node's clock (a new run, a replay restarted) resets the n
 from __future__ import annotations
 
 import time
+from functools import partial
 from typing import Any
 
 import numpy as np
-from rclpy.clock import Clock, ClockType, JumpThreshold
-from rclpy.duration import Duration
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_srvs.srv import SetBool
 
@@ -101,6 +101,7 @@ from uvms_model.reference import ControlReference
 from uvms_model.state import UvmsState
 from uvms_ros import diagnostics as diag
 from uvms_ros.answers import AnswerCache, Verdict, ahead_reason
+from uvms_ros.clock import now_ns, now_stamp, on_backward_jump
 from uvms_ros.endpoints import publisher, subscription
 from uvms_ros.inputs import LatestInput
 from uvms_ros.matching import StampMatcher, stamp_key
@@ -170,7 +171,7 @@ class ControllerNode(Node):
         )
         diagnostics_pub = publisher(self, DIAGNOSTICS)
         self._health = diag.Health(
-            self.get_name(), diagnostics_pub.publish, self._stamp, self._values
+            self.get_name(), diagnostics_pub.publish, partial(now_stamp, self), self._values
         )
         self._health.set_condition(
             diag.Level.OK,
@@ -181,12 +182,7 @@ class ControllerNode(Node):
         self.create_service(SetBool, "~/arm", self._on_arm)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p["diagnostics_period_s"], self._health.report_period, clock=steady)
-        # Keep the handle: rclpy unregisters the callback when it is collected (and a collected
-        # handle left registered made the clock call into a freed object).
-        self._time_jump = self.get_clock().create_jump_callback(
-            JumpThreshold(min_forward=None, min_backward=Duration(seconds=-1e-3)),
-            post_callback=self._on_time_jump,
-        )
+        self._time_jump = on_backward_jump(self, self._on_time_jump)  # keep the handle
         if self._realtime:
             self._setup_realtime()
         else:
@@ -220,7 +216,7 @@ class ControllerNode(Node):
         response.message = "armed" if armed else "disarmed"
         return response
 
-    def _on_time_jump(self, jump: Any) -> None:
+    def _on_time_jump(self) -> None:
         """The clock went back (a new run, a replay restarted): start again from nothing."""
         self.get_logger().warning("the clock jumped back: controller reset")
         if self._realtime:
@@ -294,7 +290,7 @@ class ControllerNode(Node):
         (or come too late), so they would wait in the join unseen."""
         if self._answers.older(key):
             return False
-        if self._answers.too_far_ahead(key, self._clock_ns()):
+        if self._answers.too_far_ahead(key, now_ns(self)):
             self._reject(ahead_reason(key))
             return False
         return True
@@ -303,7 +299,7 @@ class ControllerNode(Node):
         self, key: int, stamp: Any, state: UvmsState, reference: ControlReference
     ) -> None:
         """τ for the state and reference of one stamp (or the cached answer of that stamp)."""
-        verdict = self._answers.classify(key, self._clock_ns())
+        verdict = self._answers.classify(key, now_ns(self))
         if verdict is Verdict.REPEAT:
             self._publish(self._answers.answer)
             return
@@ -361,7 +357,7 @@ class ControllerNode(Node):
             self.get_logger().warning(refusal)
 
     def _realtime_odometry(self, msg: Any) -> None:
-        now = self._clock_ns()
+        now = now_ns(self)
         try:
             value = vehicle_from_odometry(msg, self._frames)
         except MessageError as error:
@@ -374,7 +370,7 @@ class ControllerNode(Node):
             self._realtime_step(now)
 
     def _realtime_joints(self, msg: Any) -> None:
-        now = self._clock_ns()
+        now = now_ns(self)
         try:
             value = joints_from_msg(msg, self._joint_names)
         except MessageError as error:
@@ -397,7 +393,7 @@ class ControllerNode(Node):
                 self._reference.reject("contract", str(error))
                 self._reject(str(error))
                 return
-            self._offer(self._reference, reference, triple[0], self._clock_ns())
+            self._offer(self._reference, reference, triple[0], now_ns(self))
 
         return callback
 
@@ -409,7 +405,7 @@ class ControllerNode(Node):
         return False
 
     def _realtime_timer(self) -> None:
-        now = self._clock_ns()
+        now = now_ns(self)
         if not self._armed:
             self._publish_tau(self._zero_tau, nanoseconds_to_stamp(now))
             self._commands.add(now + self._actuation_delay_ns, self._zero_tau)
@@ -443,7 +439,7 @@ class ControllerNode(Node):
             )
         output, _ = self._step(now, nanoseconds_to_stamp(now), state, target, tick.dt_s)
         self._commands.add(t_act, output.tau)
-        published = self._clock_ns()
+        published = now_ns(self)
         self._latency.add((published - odometry.received_ns) / _NS)
         self._compute.add((published - now) / _NS)
 
@@ -551,12 +547,6 @@ class ControllerNode(Node):
         self._rejected += 1
         self._last_rejection = reason
         self._health.event(diag.Level.WARN, f"rejected: {reason}")
-
-    def _clock_ns(self) -> int:
-        return self.get_clock().now().nanoseconds
-
-    def _stamp(self) -> Any:
-        return self.get_clock().now().to_msg()
 
     def _values(self) -> dict[str, object]:
         values: dict[str, object] = {

@@ -42,10 +42,10 @@ backward jump of the node's clock resets the node: the path starts again at the 
 from __future__ import annotations
 
 import time
+from functools import partial
 from typing import Any
 
-from rclpy.clock import Clock, ClockType, JumpThreshold
-from rclpy.duration import Duration
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_srvs.srv import SetBool
 
@@ -71,6 +71,7 @@ from uvms_model.prediction import align_joints, extrapolate
 from uvms_model.state import UvmsState
 from uvms_ros import diagnostics as diag
 from uvms_ros.answers import AnswerCache, Verdict, ahead_reason
+from uvms_ros.clock import now_ns, now_stamp, on_backward_jump
 from uvms_ros.endpoints import publisher, subscription
 from uvms_ros.inputs import LatestInput
 from uvms_ros.matching import StampMatcher, stamp_key
@@ -124,7 +125,7 @@ class PlannerNode(Node):
         )
         diagnostics_pub = publisher(self, DIAGNOSTICS)
         self._health = diag.Health(
-            self.get_name(), diagnostics_pub.publish, self._stamp, self._values
+            self.get_name(), diagnostics_pub.publish, partial(now_stamp, self), self._values
         )
         self._health.set_condition(
             diag.Level.OK,
@@ -133,12 +134,7 @@ class PlannerNode(Node):
         self.create_service(SetBool, "~/arm", self._on_arm)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p["diagnostics_period_s"], self._report, clock=steady)
-        # Keep the handle: rclpy unregisters the callback when it is collected (and a collected
-        # handle left registered made the clock call into a freed object).
-        self._time_jump = self.get_clock().create_jump_callback(
-            JumpThreshold(min_forward=None, min_backward=Duration(seconds=-1e-3)),
-            post_callback=self._on_time_jump,
-        )
+        self._time_jump = on_backward_jump(self, self._on_time_jump)  # keep the handle
         if self._realtime:
             self._setup_realtime()
         else:
@@ -174,7 +170,7 @@ class PlannerNode(Node):
         response.message = "armed" if armed else "disarmed"
         return response
 
-    def _on_time_jump(self, jump: Any) -> None:
+    def _on_time_jump(self) -> None:
         """The clock went back (a new run, a replay restarted): start again from nothing."""
         self.get_logger().warning("the clock jumped back: planner reset")
         if self._realtime:
@@ -189,7 +185,7 @@ class PlannerNode(Node):
     def _lockstep_input(self, slot: int) -> Any:
         def callback(msg: Any) -> None:
             key = stamp_key(msg.header.stamp)
-            if self._answers.too_far_ahead(key, self._clock_ns()):
+            if self._answers.too_far_ahead(key, now_ns(self)):
                 # before the join: its partner never comes, so it would wait there unseen
                 self._reject(ahead_reason(key))
                 return
@@ -211,7 +207,7 @@ class PlannerNode(Node):
             return
         if not self._armed:
             return
-        verdict = self._answers.classify(key, self._clock_ns())
+        verdict = self._answers.classify(key, now_ns(self))
         if verdict is Verdict.REPEAT:
             for pub, msg in zip(self._answer_pubs, self._answers.answer, strict=False):
                 pub.publish(msg)
@@ -249,7 +245,7 @@ class PlannerNode(Node):
         self._realtime_input(self._joints, msg, lambda m: joints_from_msg(m, self._joint_names))
 
     def _realtime_input(self, item: LatestInput, msg: Any, convert: Any) -> None:
-        now = self._clock_ns()
+        now = now_ns(self)
         try:
             value = convert(msg)
         except MessageError as error:
@@ -267,7 +263,7 @@ class PlannerNode(Node):
             self._realtime_step(now)
 
     def _realtime_timer(self) -> None:
-        now = self._clock_ns()
+        now = now_ns(self)
         if self._loop.timer_due(now):
             self._realtime_step(now)
 
@@ -351,12 +347,6 @@ class PlannerNode(Node):
             self._stale = True
             self._health.set_condition(diag.Level.STALE, f"no state for {timeout} s")
         self._health.report_period()
-
-    def _clock_ns(self) -> int:
-        return self.get_clock().now().nanoseconds
-
-    def _stamp(self) -> Any:
-        return self.get_clock().now().to_msg()
 
     def _values(self) -> dict[str, object]:
         values: dict[str, object] = {
