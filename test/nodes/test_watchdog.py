@@ -103,6 +103,10 @@ def test_controller_publishes_the_failsafe_without_references_and_recovers(ros: 
                 Parameter("mode", value="realtime"),
                 Parameter("auto_arm", value=True),
                 Parameter("reference_timeout_s", value=0.15),
+                # the state's own limits far longer: on a loaded machine the bridge's 20 ms ticks
+                # come 0.13 s late at times, and the failsafe tested is the references'
+                Parameter("odometry_timeout_s", value=2.0),
+                Parameter("joint_states_timeout_s", value=2.0),
                 Parameter("realtime_priority", value=0),
             ],
         )
