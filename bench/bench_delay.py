@@ -10,6 +10,13 @@ carries the state to now at its own velocity and the controller carries it to wh
 acts on the nominal model under the commands already sent, the reference along its velocity.
 No ROS and no wall clock: the figures depend on the model only, not on the machine's load.
 
+By default the planner and the controller step at the instants odometry arrives, the joints
+sampled then. ``--node-timing`` holds the samples as the real-time nodes against the bridge double
+do: the joints sampled at their own 100 Hz instants, the planner and the controller on their own
+timers at other phases (NODE_PHASES), the controller acting on the planner's last reference, so
+that the odometry is 26-36 ms old (50 Hz, 20 ms late) where it is 20-30 ms at arrival; the EE
+error is taken at the planner's steps (its reference against the true EE then, as the bag's).
+
 Run: ``python bench/bench_delay.py`` (a few points), ``--full`` (delays 0-80 ms x rates 10-100 Hz,
 a few minutes) or ``--rates ... --delays ...`` with ``--figure out/bench/delay.png``;
 ``--params config/params/vehicle/controller.yaml`` for the real-time profile's c1 gains.
@@ -46,6 +53,9 @@ PLANT_STEP_S = 0.002
 QUICK = {"delays_ms": (0, 20, 40), "rates_hz": (50,)}
 FULL = {"delays_ms": (0, 10, 20, 40, 80), "rates_hz": (10, 25, 50, 100)}
 NS = 1_000_000_000
+NODE_PHASES = (1, 3, 2)
+"""--node-timing: the plant steps after an odometry sampling instant (a multiple of the control
+period) at which the planner steps, the controller steps, the joints are sampled: 2, 6, 4 ms."""
 
 
 def run(
@@ -55,9 +65,11 @@ def run(
     duration_s: float,
     actuation_s: float,
     params: Mapping[str, Any] | None = None,
+    node_timing: bool = False,
 ) -> tuple[float, float]:
     """(EE position RMS [m], max |pitch| [deg]) of one run; ``params``: uvms_controller's
-    parameters (default: config/params/controller.yaml)."""
+    parameters (default: config/params/controller.yaml); ``node_timing``: the nodes' sample and
+    hold (module docstring, NODE_PHASES)."""
     scenario = dataclasses.replace(
         load_scenario(scenario_path("paper_arc")), plant_step_s=PLANT_STEP_S
     )
@@ -78,6 +90,10 @@ def run(
     pending: deque[tuple[int, np.ndarray]] = deque()  # (step it acts from, τ)
     tau_acting = np.zeros(6 + scenario.description.n_joints)
     latest = None
+    joints: tuple[int, UvmsState] | None = None  # (sampling step, measured joints)
+    plan: tuple[int, Any] | None = None  # (step, the planner's output)
+    plan_step, control_step, joints_step = NODE_PHASES if node_timing else (0, 0, 0)
+    step_ns = round(PLANT_STEP_S * NS)
     errors, pitches = [], []
     for i in range(round(duration_s / PLANT_STEP_S) + 1):
         if i % sample_every == 0:
@@ -86,30 +102,38 @@ def run(
             latest = odometry.popleft()
         while pending and pending[0][0] <= i:
             tau_acting = pending.popleft()[1]
-        if i % per_control == 0 and latest is not None:
-            t_ns = i * round(PLANT_STEP_S * NS)
-            stamp_ns = latest[0] * round(PLANT_STEP_S * NS)
-            joints = plant.measure()
-            state = align_joints(
-                UvmsState(latest[1].p, latest[1].quat, joints.q, latest[1].nu, joints.q_dot),
-                t_ns,
-                stamp_ns,
-            )
-            planner_state = extrapolate(state, (t_ns - stamp_ns) / NS, predictor.dynamics.model)
-            plan = planner.update(t_ns / NS, planner_state if compensate else state)
-            reference = plan.reference
-            t_act = t_ns + act_steps * round(PLANT_STEP_S * NS)
-            if compensate:
-                state, reference = compensate_delay(
-                    predictor, commands, state, stamp_ns, reference, t_ns, t_act
-                )
-            tau = controller.update(state, reference).tau
-            commands.add(t_act, tau)
-            pending.append((i + act_steps, tau))
-            true = plant.state
-            p_ee, _ = plant.kinematics.ee_pose(true.q_pin)
-            errors.append(np.linalg.norm(p_ee - plan.reference.p_d))
-            pitches.append(np.degrees(abs(true.rpy[1])))
+        phase = i % per_control
+        if phase == joints_step and latest is not None:
+            joints = (i, plant.measure())
+        if latest is not None and joints is not None and phase in (plan_step, control_step):
+            t_ns, stamp_ns, joints_ns = i * step_ns, latest[0] * step_ns, joints[0] * step_ns
+            odom, arm = latest[1], joints[1]
+            measured = UvmsState(odom.p, odom.quat, arm.q, odom.nu, arm.q_dot)
+            state = align_joints(measured, joints_ns, stamp_ns)
+            if phase == plan_step:
+                carried = extrapolate(state, (t_ns - stamp_ns) / NS, predictor.dynamics.model)
+                plan = (t_ns, planner.update(t_ns / NS, carried if compensate else state))
+                true = plant.state
+                p_ee, _ = plant.kinematics.ee_pose(true.q_pin)
+                errors.append(np.linalg.norm(p_ee - plan[1].reference.p_d))
+                pitches.append(np.degrees(abs(true.rpy[1])))
+            if phase == control_step and plan is not None:
+                reference = plan[1].reference
+                t_act = t_ns + act_steps * step_ns
+                if compensate:
+                    state, reference = compensate_delay(
+                        predictor,
+                        commands,
+                        measured,
+                        stamp_ns,
+                        reference,
+                        plan[0],
+                        t_act,
+                        joints_ns,
+                    )
+                tau = controller.update(state, reference).tau
+                commands.add(t_act, tau)
+                pending.append((i + act_steps, tau))
         plant.advance(tau_acting, PLANT_STEP_S)
     return float(np.sqrt(np.mean(np.square(errors)))), float(np.max(pitches))
 
@@ -119,6 +143,9 @@ def main() -> None:
     parser.add_argument("--full", action="store_true", help="the whole delay x rate grid")
     parser.add_argument("--duration", type=float, default=30.0, help="simulated seconds [s]")
     parser.add_argument("--actuation-delay", type=float, default=0.0, help="[s]")
+    parser.add_argument(
+        "--node-timing", action="store_true", help="the nodes' sample and hold (docstring)"
+    )
     parser.add_argument("--figure", type=Path, help="write EE RMS and max pitch vs delay here")
     parser.add_argument(
         "--params",
@@ -138,6 +165,7 @@ def main() -> None:
     print(
         f"delay study: proposed_c1 on paper_arc, {args.duration:.0f} s, actuation delay "
         f"{args.actuation_delay * 1000:.0f} ms, plant step {PLANT_STEP_S * 1000:.0f} ms, "
+        f"{'node timing' if args.node_timing else 'steps at odometry arrival'}, "
         f"gains {args.params or 'config/params/controller.yaml'}"
     )
     print("  odom [Hz]  delay [ms]   EE RMS off / on [mm]   max|pitch| off / on [deg]  wall [s]")
@@ -145,8 +173,9 @@ def main() -> None:
     for rate in grid["rates_hz"]:
         for delay in grid["delays_ms"]:
             start = time.perf_counter()
-            off = run(delay / 1000, rate, False, args.duration, args.actuation_delay, params)
-            on = run(delay / 1000, rate, True, args.duration, args.actuation_delay, params)
+            common = (args.duration, args.actuation_delay, params, args.node_timing)
+            off = run(delay / 1000, rate, False, *common)
+            on = run(delay / 1000, rate, True, *common)
             results[rate, delay] = (off, on)
             print(
                 f"  {rate:9.0f}  {delay:10.0f}   {off[0] * 1000:8.1f} / {on[0] * 1000:<8.1f}"

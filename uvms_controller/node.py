@@ -22,9 +22,10 @@ behind builds no backlog). The node steps on its own timer at the control rate (
 timer``) or on the arrival of ``odometry`` / ``joint_states``, with dt measured from the clock.
 On sim time, before its clock runs (no /clock past 0 yet) it takes no input: a stamp ahead of a
 clock at 0 is the start-up, counted apart, not refused (uvms_ros.inputs.clock_started).
-Delay compensation (``delay_compensation``): the state is carried from its odometry stamp to
-t_act = now + ``actuation_delay_s`` with the nominal model under the commands already sent
-(uvms_model.prediction), the reference along its own velocity; the commands are stamped now.
+Delay compensation (``delay_compensation``): the state is carried to t_act = now +
+``actuation_delay_s`` with the nominal model under the commands already sent, the vehicle from
+its odometry stamp and the joints from theirs (uvms_model.prediction), the reference along its
+own velocity; the commands are stamped now.
 An input older than its limit (``odometry_timeout_s``, ``joint_states_timeout_s``,
 ``reference_timeout_s``) puts out the failsafe every control period: zero wrench, the joints
 held where they were (uvms_controller.failsafe), STALE with the reason; the controller restarts
@@ -427,7 +428,8 @@ class ControllerNode(Node):
         odometry, joints, reference = tick.samples
         p, quat, nu = odometry.value
         q, q_dot = joints.value
-        state = align_joints(UvmsState(p, quat, q, nu, q_dot), joints.stamp_ns, odometry.stamp_ns)
+        measured = UvmsState(p, quat, q, nu, q_dot)
+        state = align_joints(measured, joints.stamp_ns, odometry.stamp_ns)
         self._latest_state = state
         t_act = now + self._actuation_delay_ns
         target = reference.value
@@ -435,11 +437,12 @@ class ControllerNode(Node):
             state, target = compensate_delay(
                 self._predictor,
                 self._commands,
-                state,
+                measured,
                 odometry.stamp_ns,
                 target,
                 reference.stamp_ns,
                 t_act,
+                joints.stamp_ns,
             )
         output, _ = self._step(now, nanoseconds_to_stamp(now), state, target, tick.dt_s)
         self._commands.add(t_act, output.tau)

@@ -19,8 +19,14 @@ was tried as well and was worse still (sensor noise: 25 mm with no delay at all)
 and of the disturbance over the horizon) are small; the pose moves on the free-flyer manifold
 (pinocchio.integrate) with the mean ζ of each sub-step of at most ``max_step_s``.
 
-Joint states come from another driver with stamps of their own: :func:`align_joints` carries
-q to the odometry stamp with its measured rate before the prediction. The reference is carried
+Joint states come from another driver with stamps of their own. :func:`compensate_delay` predicts
+the vehicle (pose, ν) from the odometry stamp and the joints (q, q̇) from their own stamp: the
+measured q̇ already holds the commands' effect up to its stamp, and predicting it from the older
+odometry stamp counted that effect twice (with odometry at 50 Hz, 20 ms late and joints at
+100 Hz, the predicted q̇ was 0.3-0.7 rad/s off and the loop oscillated: 19 mm EE RMS and 55° of
+pitch against 7 mm and 6° when each part starts at its own stamp, bench/bench_delay.py
+--node-timing). :func:`align_joints` carries q to another stamp with its measured rate (the
+planner's kinematic extrapolation, the uncompensated controller). The reference is carried
 to t_act along its own velocity (:func:`advance_reference`), which is how the planner meant it.
 Times are integer nanoseconds of one clock; states are in the frames of uvms_model.state.
 """
@@ -139,10 +145,18 @@ def compensate_delay(
     reference: ControlReference,
     reference_stamp_ns: int,
     t_act_ns: int,
+    joints_stamp_ns: int | None = None,
 ) -> tuple[UvmsState, ControlReference]:
-    """The state and the reference both carried to t_act, when the next command acts."""
-    predicted = predictor.predict(state, state_stamp_ns, t_act_ns, commands)
-    return predicted, advance_reference(reference, (t_act_ns - reference_stamp_ns) * _NS)
+    """The state and the reference both carried to t_act, when the next command acts.
+
+    ``state``: the vehicle part (p, quat, ν) measured at state_stamp_ns (the odometry's), the
+    joint part (q, q̇) at joints_stamp_ns (the joint states'; None: the same stamp). Each part is
+    predicted from its own stamp (module docstring); [ns] of one clock."""
+    vehicle = predictor.predict(state, state_stamp_ns, t_act_ns, commands)
+    if joints_stamp_ns is not None and joints_stamp_ns != state_stamp_ns:
+        arm = predictor.predict(state, joints_stamp_ns, t_act_ns, commands)
+        vehicle = replace(vehicle, q=arm.q, q_dot=arm.q_dot)
+    return vehicle, advance_reference(reference, (t_act_ns - reference_stamp_ns) * _NS)
 
 
 def extrapolate(state: UvmsState, dt_s: float, model: pin.Model) -> UvmsState:

@@ -14,6 +14,7 @@ from uvms_model.prediction import (
     StatePredictor,
     advance_reference,
     align_joints,
+    compensate_delay,
     extrapolate,
 )
 from uvms_model.reference import ControlReference
@@ -97,6 +98,42 @@ def test_joints_are_carried_to_the_odometry_stamp_with_their_rate() -> None:
     aligned = align_joints(state, joints_stamp_ns=100 * MS, to_ns=120 * MS)
     np.testing.assert_allclose(aligned.q, state.q + 0.02 * state.q_dot)
     np.testing.assert_array_equal(aligned.p, state.p)
+
+
+def test_vehicle_and_joints_are_each_predicted_from_their_own_stamp(dynamics: Dynamics) -> None:
+    """The joints measured after the odometry already show the commands up to their stamp: from
+    there on they are predicted, the vehicle from the odometry stamp (not counted twice)."""
+    state = moving_state(4)
+    history = CommandHistory(nv=9)
+    history.add(10 * MS, np.r_[np.full(6, 20.0), np.full(3, 5.0)])
+    reference = ControlReference(
+        zeta_r=np.zeros(9),
+        p_r=np.zeros(3),
+        quat_r=np.array([0.0, 0.0, 0.0, 1.0]),
+        q_r=np.zeros(3),
+        p_d=np.zeros(3),
+        R_d=np.eye(3),
+        v_d=np.zeros(6),
+    )
+    predictor = StatePredictor(dynamics)
+
+    def compensated(joints_stamp_ns):
+        return compensate_delay(
+            predictor, history, state, 0, reference, 40 * MS, 40 * MS, joints_stamp_ns
+        )[0]
+
+    whole = predictor.predict(state, 0, 40 * MS, history)
+    fresh = compensated(40 * MS)  # joints sampled when the command acts: nothing to predict
+    np.testing.assert_array_equal(fresh.q, state.q)
+    np.testing.assert_array_equal(fresh.q_dot, state.q_dot)
+    np.testing.assert_allclose(fresh.nu, whole.nu, atol=1e-12)
+    np.testing.assert_allclose(fresh.p, whole.p, atol=1e-12)
+    assert np.abs(whole.q_dot - state.q_dot).max() > 0.01  # the change that was counted twice
+    later = compensated(25 * MS)
+    np.testing.assert_allclose(
+        later.q_dot, predictor.predict(state, 25 * MS, 40 * MS, history).q_dot, atol=1e-12
+    )
+    np.testing.assert_allclose(compensated(None).zeta, whole.zeta, atol=1e-12)
 
 
 def test_extrapolation_moves_the_pose_along_the_body_velocity(dynamics: Dynamics) -> None:
