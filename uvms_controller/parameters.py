@@ -97,6 +97,12 @@ SHELL_PARAMETERS: Final = {
     "hold_kd": vector(
         non_negative("realtime failsafe: joint damping gain K_d (n,) of the hold", "N m s/rad")
     ),
+    "restart_after_s": non_negative(
+        "realtime: a failsafe spell longer than this restarts the controller (integrators and "
+        "filters from rest) when the inputs are back; a shorter one (a late odometry on a "
+        "loaded computer) resumes it as it was; 0: always restart",
+        "s",
+    ),
     "controller": choice(
         CONTROLLERS,
         "c1: task-space outer-loop SMC; c2: classic joint-space SMC",

@@ -30,6 +30,7 @@ uvms_controller:
     diagnostics_period_s: 1.0  # /diagnostics period [s] (read-only)
     hold_kp: [100.0, 100.0, 100.0]  # realtime failsafe: joints held, PD gain [N m/rad]
     hold_kd: [6.0, 6.0, 6.0]        # realtime failsafe: joints held, damping [N m s/rad]
+    restart_after_s: 0.5            # realtime: a failsafe spell longer than this restarts the controller; shorter: resumes it [s]
     controller: c1
     c1:
       k_p: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]

@@ -271,3 +271,35 @@ def _flat(values: dict[str, Any], prefix: str = "") -> dict[str, Any]:
         else:
             flat[f"{prefix}{name}"] = value
     return flat
+
+
+@pytest.mark.parametrize(("restart_after_s", "restarts"), [(5.0, 0), (0.0, 1)])
+def test_after_a_short_failsafe_spell_the_controller_resumes_and_after_a_long_one_restarts(
+    ros: Any, restart_after_s: float, restarts: int
+) -> None:
+    """A spell shorter than restart_after_s (a late input under load) keeps the controller's
+    integrators and filters; a longer one restarts it from rest."""
+    listener = ros.listen("controller/wrench", "controller/joint_effort", "controller/internals")
+    node = ros.add(
+        ControllerNode(
+            context=ros.context,
+            parameter_overrides=[
+                Parameter("mode", value="realtime"),
+                Parameter("auto_arm", value=True),
+                Parameter("reference_timeout_s", value=0.1),
+                Parameter("restart_after_s", value=restart_after_s),
+                Parameter("realtime_priority", value=0),
+            ],
+        )
+    )
+    bridge = ros.add(Bridge(context=ros.context))
+    ros.spin_until(lambda: level(listener) == diag.Level.OK, 15.0, "the controller's OK")
+    resets = []
+    reset = node._controller.reset
+    node._controller.reset = lambda: (resets.append(1), reset())[1]
+
+    bridge.send_references = False
+    ros.spin_until(lambda: level(listener) == diag.Level.STALE, 5.0, "the failsafe")
+    bridge.send_references = True
+    ros.spin_until(lambda: level(listener) == diag.Level.OK, 5.0, "control to come back")
+    assert len(resets) == restarts
