@@ -31,10 +31,12 @@ The vehicle is held at its initial state (as by hand, before the loop takes over
 the first command with a non-zero wrench arrives, which the controller's failsafe (zero wrench)
 never sends; the sensors publish meanwhile. ``--no-hold`` integrates from the start instead.
 
-The integrator steps at ``--rate-hz`` on absolute deadlines in its own thread (SCHED_FIFO with
-``--realtime-priority`` when allowed); a late tick is caught up (several steps at once) so that
-simulated time stays wall time, and counted as an overrun. Stamps are the ROS system time of the
-sampling instant. Sampling instants fall on integrator ticks (the first tick at or after each).
+The integrator steps at ``--rate-hz`` on absolute deadlines in its own thread (with
+``--realtime-priority``, SCHED_FIFO when allowed for it, the executor's thread that takes the
+commands and the middleware's threads: uvms_ros.scheduling); a late tick is caught up (several
+steps at once) so that simulated time stays wall time, and counted as an overrun. Stamps are the
+ROS system time of the sampling instant. Sampling instants fall on integrator ticks (the first
+tick at or after each).
 
 Faults for tests: ``--odometry-gap START DURATION`` publishes no odometry sampled in that window
 [s after the start]; ``--nan-odometry-at T`` publishes one odometry with a NaN position (the first
@@ -52,7 +54,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import math
-import os
 import sys
 import threading
 import time
@@ -413,8 +414,6 @@ class BridgeDouble:
 
     def _loop(self) -> None:
         options, model = self.options, self.model
-        if options.realtime_priority > 0:
-            _set_fifo(options.realtime_priority)
         dt_ns = round(NS / options.rate_hz)
         dt = dt_ns / NS
         odometry = Schedule(options.odometry_rate_hz, 0.0)
@@ -493,14 +492,6 @@ class BridgeDouble:
         )
 
 
-def _set_fifo(priority: int) -> None:
-    """SCHED_FIFO for the calling thread, or one warning on stderr when not allowed."""
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-    except (OSError, AttributeError) as error:
-        print(f"{NODE_NAME}: realtime priority {priority} not set ({error})", file=sys.stderr)
-
-
 def main(args: list[str] | None = None) -> int:
     """Run the double until --duration-s or SIGINT; exit 0, 2 on bad options, 1 on a failure."""
     import rclpy
@@ -509,6 +500,7 @@ def main(args: list[str] | None = None) -> int:
 
     from uvms_model.scenario import ScenarioError
     from uvms_ros.process import shut_down_on_sigint
+    from uvms_ros.scheduling import apply_scheduling
 
     argv = sys.argv if args is None else [sys.argv[0], *args]
     options = build_parser().parse_args(remove_ros_args(argv)[1:])
@@ -523,6 +515,8 @@ def main(args: list[str] | None = None) -> int:
         double = BridgeDouble(options)
         executor = SingleThreadedExecutor()
         executor.add_node(double.node)
+        for refusal in apply_scheduling(options.realtime_priority, ()):  # the thread inherits it
+            print(f"{NODE_NAME}: {refusal}", file=sys.stderr)
         thread = threading.Thread(target=double.run, name="double", daemon=True)
         thread.start()
         with contextlib.suppress(ExternalShutdownException):

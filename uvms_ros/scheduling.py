@@ -1,23 +1,46 @@
-"""Real-time scheduling of a node's thread: SCHED_FIFO priority and CPU affinity (Linux).
+"""Real-time scheduling of a node's threads: SCHED_FIFO priority and CPU affinity (Linux).
 
-``realtime_priority`` > 0 asks for SCHED_FIFO at that priority (1-99) for the calling thread;
-without the right (no CAP_SYS_NICE, no RLIMIT_RTPRIO) the thread stays at normal priority and
-the node logs one warning. ``cpu_affinity`` (CPU indices; empty: all) pins the calling thread
-(and the threads it starts afterwards). Both return what was refused, so the node reports it.
+``realtime_priority`` > 0 asks for SCHED_FIFO at that priority (1-99) for the calling thread and
+for the middleware's threads of the process (Fast DDS names them ``dds.*``: the receive threads
+that deliver the node's inputs; at normal priority a CPU-bound process delays every message
+however high the executor's priority, which is what the node measured as odometry 60-100 ms
+old against the bridge double on a loaded machine); without the right (no CAP_SYS_NICE, no
+RLIMIT_RTPRIO) the threads stay at normal priority and the node logs one warning. Other threads
+(numpy's OpenBLAS workers, which spin while they wait) keep their policy. ``cpu_affinity`` (CPU
+indices; empty: all) pins the same threads (and the threads they start afterwards). Both return
+what was refused, so the node reports it.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+
+MIDDLEWARE_THREADS = ("dds.",)
+"""Name prefixes of the middleware's threads given the node's scheduling (Fast DDS's)."""
+
+
+def middleware_threads() -> Iterator[int]:
+    """The thread ids of this process whose name starts with a MIDDLEWARE_THREADS prefix."""
+    for task in Path("/proc/self/task").glob("*"):
+        try:
+            name = (task / "comm").read_text().strip()
+        except OSError:  # the thread ended meanwhile
+            continue
+        if name.startswith(MIDDLEWARE_THREADS):
+            yield int(task.name)
 
 
 def apply_scheduling(priority: int, cpus: Sequence[int]) -> list[str]:
-    """Set the calling thread's policy and affinity; the refusals as one-line reasons."""
+    """Set the policy and affinity of the calling thread and of the middleware's threads; the
+    refusals as one-line reasons."""
     refused = []
+    threads = (0, *middleware_threads())
     if priority:
         try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+            for tid in threads:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
         except (OSError, AttributeError) as error:
             refused.append(
                 f"realtime_priority {priority}: SCHED_FIFO refused ({error}); "
@@ -25,7 +48,8 @@ def apply_scheduling(priority: int, cpus: Sequence[int]) -> list[str]:
             )
     if cpus:
         try:
-            os.sched_setaffinity(0, {int(cpu) for cpu in cpus})
+            for tid in threads:
+                os.sched_setaffinity(tid, {int(cpu) for cpu in cpus})
         except (OSError, ValueError, AttributeError) as error:
             refused.append(f"cpu_affinity {list(cpus)}: refused ({error}); all CPUs used")
     return refused
