@@ -3,8 +3,9 @@
 ``realtime_priority`` > 0 asks for SCHED_FIFO at that priority (1-99) for the calling thread and
 for the middleware's threads of the process (Fast DDS names them ``dds.*``: the receive threads
 that deliver the node's inputs; at normal priority a CPU-bound process delays every message
-however high the executor's priority, which is what the node measured as odometry 60-100 ms
-old against the bridge double on a loaded machine); without the right (no CAP_SYS_NICE, no
+however high the executor's priority: against the bridge double with two CPU hogs on 2 cores
+the controller's odometry age p99 was 84-94 ms with the executor alone at SCHED_FIFO, 33-41 ms
+with these threads too); without the right (no CAP_SYS_NICE, no
 RLIMIT_RTPRIO) the threads stay at normal priority and the node logs one warning. Other threads
 (numpy's OpenBLAS workers, which spin while they wait) keep their policy. ``cpu_affinity`` (CPU
 indices; empty: all) pins the same threads (and the threads they start afterwards). Both return
