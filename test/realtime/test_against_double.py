@@ -9,7 +9,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from uvms_analysis.bag import read_messages
 from uvms_bringup.double_rig import RigSpec, run_against_double
@@ -59,21 +58,15 @@ def _delay_aware_gains() -> dict[str, object]:
     }
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="not reliable under load: 6 runs on the delay-aware gains, 12 s, 2-core machine at "
-    "load 8-10 (other sessions' work): EE RMS 47.8 (58 deg of pitch: lost), 7.6, 7.9, 13.5, "
-    "15.3, 8.8 mm; the loop holds while the odometry's age stays below the gains' ~80 ms "
-    "margin, and a loaded machine pushes its p99 to 64-81 ms (issue 9)",
-)
 def test_the_loop_closes_with_separate_stamps_and_delayed_odometry(tmp_path):
     """The loop through the double, odometry 50 Hz and 20 ms late, on the delay-aware gains
     (delay compensation off, the default). Measured (12 s, the 2-core machine shared with other
-    work, load 5-7): EE RMS 7.3, 7.9 mm, max |pitch| 4.4, 5.1 deg. On the default gains (K = 140
-    1/s) earlier runs of this rig gave 78 and 117 mm, 53 and 47 deg; the library loop with the
-    double's model 21 mm, 45 deg, with the plant's 160 mm, 83 deg (12 s): the gains, not the
-    double or the nodes, were the difference. Under more load it does not always hold (the
-    xfail's reason)."""
+    sessions' work, load 7-12): EE RMS 7.7, 8.0, 8.2, 8.2, 9.3, 10.5 mm, max |pitch| 2.6-5.3 deg;
+    with two more CPU-bound processes 7.9, 8.0, 10.7 mm. Before the middleware's threads had the
+    node's priority and a short failsafe spell resumed the controller, one run in six was lost
+    at load 8-10 (48 mm, 58 deg) and two CPU hogs lost every run (405, 470 mm). On the default
+    gains (K = 140 1/s) earlier runs gave 78 and 117 mm; the library loop with the double's model
+    21 mm, 45 deg (12 s): at this delay they have no phase margin left."""
     result = _run(tmp_path, 12.0, **_delay_aware_gains())
     metrics = result.metrics
     print(metrics, result.controller_status, result.double_output)
