@@ -84,19 +84,24 @@ def level(listener: Any, name: str = "uvms_controller") -> diag.Level | None:
     return None if status is None else diag.status_level(status)
 
 
-def test_controller_publishes_the_failsafe_without_references_and_recovers(ros: Any) -> None:
-    listener = ros.listen("controller/wrench", "controller/joint_effort", "controller/internals")
-    ros.add(
+def realtime_controller(ros: Any, *overrides: Parameter) -> ControllerNode:
+    """An armed real-time controller at normal priority, with ``overrides``, added to ``ros``."""
+    return ros.add(
         ControllerNode(
             context=ros.context,
             parameter_overrides=[
                 Parameter("mode", value="realtime"),
                 Parameter("auto_arm", value=True),
-                Parameter("reference_timeout_s", value=0.15),
                 Parameter("realtime_priority", value=0),
+                *overrides,
             ],
         )
     )
+
+
+def test_controller_publishes_the_failsafe_without_references_and_recovers(ros: Any) -> None:
+    listener = ros.listen("controller/wrench", "controller/joint_effort", "controller/internals")
+    realtime_controller(ros, Parameter("reference_timeout_s", value=0.15))
     bridge = ros.add(Bridge(context=ros.context))
 
     def answered() -> list[np.ndarray]:  # a controller step publishes its internals too
@@ -280,17 +285,10 @@ def test_after_a_short_failsafe_spell_the_controller_resumes_and_after_a_long_on
     """A spell shorter than restart_after_s (a late input under load) keeps the controller's
     integrators and filters; a longer one restarts it from rest."""
     listener = ros.listen("controller/wrench", "controller/joint_effort", "controller/internals")
-    node = ros.add(
-        ControllerNode(
-            context=ros.context,
-            parameter_overrides=[
-                Parameter("mode", value="realtime"),
-                Parameter("auto_arm", value=True),
-                Parameter("reference_timeout_s", value=0.1),
-                Parameter("restart_after_s", value=restart_after_s),
-                Parameter("realtime_priority", value=0),
-            ],
-        )
+    node = realtime_controller(
+        ros,
+        Parameter("reference_timeout_s", value=0.1),
+        Parameter("restart_after_s", value=restart_after_s),
     )
     bridge = ros.add(Bridge(context=ros.context))
     ros.spin_until(lambda: level(listener) == diag.Level.OK, 15.0, "the controller's OK")
