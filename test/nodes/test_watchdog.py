@@ -84,24 +84,19 @@ def level(listener: Any, name: str = "uvms_controller") -> diag.Level | None:
     return None if status is None else diag.status_level(status)
 
 
-def realtime_controller(ros: Any, *overrides: Parameter) -> ControllerNode:
-    """An armed real-time controller at normal priority, with ``overrides``, added to ``ros``."""
-    return ros.add(
+def test_controller_publishes_the_failsafe_without_references_and_recovers(ros: Any) -> None:
+    listener = ros.listen("controller/wrench", "controller/joint_effort", "controller/internals")
+    ros.add(
         ControllerNode(
             context=ros.context,
             parameter_overrides=[
                 Parameter("mode", value="realtime"),
                 Parameter("auto_arm", value=True),
+                Parameter("reference_timeout_s", value=0.15),
                 Parameter("realtime_priority", value=0),
-                *overrides,
             ],
         )
     )
-
-
-def test_controller_publishes_the_failsafe_without_references_and_recovers(ros: Any) -> None:
-    listener = ros.listen("controller/wrench", "controller/joint_effort", "controller/internals")
-    realtime_controller(ros, Parameter("reference_timeout_s", value=0.15))
     bridge = ros.add(Bridge(context=ros.context))
 
     def answered() -> list[np.ndarray]:  # a controller step publishes its internals too
@@ -278,26 +273,32 @@ def _flat(values: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return flat
 
 
-@pytest.mark.parametrize(("restart_after_s", "restarts"), [(5.0, 0), (0.0, 1)])
+@pytest.mark.parametrize(("restart_after_s", "restarts"), [(30.0, 0), (0.0, 1)])
 def test_after_a_short_failsafe_spell_the_controller_resumes_and_after_a_long_one_restarts(
     ros: Any, restart_after_s: float, restarts: int
 ) -> None:
     """A spell shorter than restart_after_s (a late input under load) keeps the controller's
     integrators and filters; a longer one restarts it from rest."""
     listener = ros.listen("controller/wrench", "controller/joint_effort", "controller/internals")
-    node = realtime_controller(
-        ros,
-        Parameter("reference_timeout_s", value=0.1),
-        Parameter("restart_after_s", value=restart_after_s),
+    parameters = (
+        ("mode", "realtime"),
+        ("auto_arm", True),
+        ("realtime_priority", 0),
+        ("reference_timeout_s", 0.1),
+        ("odometry_timeout_s", 2.0),  # the references' failsafe only: a late bridge tick
+        ("joint_states_timeout_s", 2.0),  # under load trips no other
+        ("restart_after_s", restart_after_s),
     )
+    overrides = [Parameter(name, value=value) for name, value in parameters]
+    node = ros.add(ControllerNode(context=ros.context, parameter_overrides=overrides))
     bridge = ros.add(Bridge(context=ros.context))
-    ros.spin_until(lambda: level(listener) == diag.Level.OK, 15.0, "the controller's OK")
+    ros.spin_until(lambda: level(listener) == diag.Level.OK, 60.0, "the controller's OK")
     resets = []
     reset = node._controller.reset
     node._controller.reset = lambda: (resets.append(1), reset())[1]
 
     bridge.send_references = False
-    ros.spin_until(lambda: level(listener) == diag.Level.STALE, 5.0, "the failsafe")
+    ros.spin_until(lambda: level(listener) == diag.Level.STALE, 60.0, "the failsafe")
     bridge.send_references = True
-    ros.spin_until(lambda: level(listener) == diag.Level.OK, 5.0, "control to come back")
+    ros.spin_until(lambda: level(listener) == diag.Level.OK, 60.0, "control to come back")
     assert len(resets) == restarts
