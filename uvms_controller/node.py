@@ -22,14 +22,19 @@ behind builds no backlog). The node steps on its own timer at the control rate (
 timer``) or on the arrival of ``odometry`` / ``joint_states``, with dt measured from the clock.
 On sim time, before its clock runs (no /clock past 0 yet) it takes no input: a stamp ahead of a
 clock at 0 is the start-up, counted apart, not refused (uvms_ros.inputs.clock_started).
-Delay compensation (``delay_compensation``): the state is carried from its odometry stamp to
-t_act = now + ``actuation_delay_s`` with the nominal model under the commands already sent
-(uvms_model.prediction), the reference along its own velocity; the commands are stamped now.
+Delay compensation (``delay_compensation``): the state is carried to t_act = now +
+``actuation_delay_s`` with the nominal model under the commands already sent, the vehicle from
+its odometry stamp and the joints from theirs (uvms_model.prediction), the reference along its
+own velocity; the commands are stamped now.
 An input older than its limit (``odometry_timeout_s``, ``joint_states_timeout_s``,
 ``reference_timeout_s``) puts out the failsafe every control period: zero wrench, the joints
-held where they were (uvms_controller.failsafe), STALE with the reason; the controller restarts
-(integrators, filters) when the inputs are back. /diagnostics carries the ages of the inputs at
-each step, the step period and the sense-to-command latency (median, p99, max).
+held where they were (uvms_controller.failsafe), STALE with the reason. When the inputs are back
+the controller restarts (integrators, filters) after a spell longer than ``restart_after_s``, and
+resumes as it was after a shorter one: a single late odometry on a loaded computer must not throw
+away the integrators' estimate of the current and payload (against the bridge double under load,
+runs with such restarts gave 13-154 mm of EE RMS, runs without 8-9 mm). /diagnostics carries
+the ages of the inputs at each step, the step period and the sense-to-command latency (median,
+p99, max).
 ``realtime_priority`` and ``cpu_affinity`` set the scheduling of the executor thread.
 
 Frames: ``frame_convention`` (ned | enu), ``world_frame_id``, ``body_frame_id`` say how the
@@ -161,6 +166,7 @@ class ControllerNode(Node):
         self._last_t_ns: int | None = None  # time of the last step [ns of the node's clock]
         self._last_command = time.monotonic()
         self._inputs_stale = False  # no usable input set lately (the watchdog's condition)
+        self._stale_since_ns = 0  # real time: when the failsafe spell began [ns]
 
         self._wrench_pub = publisher(self, WRENCH_COMMAND)
         self._effort_pub = publisher(self, JOINT_EFFORT_COMMAND)
@@ -423,7 +429,8 @@ class ControllerNode(Node):
         odometry, joints, reference = tick.samples
         p, quat, nu = odometry.value
         q, q_dot = joints.value
-        state = align_joints(UvmsState(p, quat, q, nu, q_dot), joints.stamp_ns, odometry.stamp_ns)
+        measured = UvmsState(p, quat, q, nu, q_dot)
+        state = align_joints(measured, joints.stamp_ns, odometry.stamp_ns)
         self._latest_state = state
         t_act = now + self._actuation_delay_ns
         target = reference.value
@@ -431,11 +438,12 @@ class ControllerNode(Node):
             state, target = compensate_delay(
                 self._predictor,
                 self._commands,
-                state,
+                measured,
                 odometry.stamp_ns,
                 target,
                 reference.stamp_ns,
                 t_act,
+                joints.stamp_ns,
             )
         output, _ = self._step(now, nanoseconds_to_stamp(now), state, target, tick.dt_s)
         self._commands.add(t_act, output.tau)
@@ -447,6 +455,7 @@ class ControllerNode(Node):
         """Zero wrench and the joints held, every control period while an input is stale."""
         if not self._inputs_stale:
             self._inputs_stale = True
+            self._stale_since_ns = now
             reason = f"{reason}: failsafe (zero wrench, joints held)"
             self.get_logger().warning(reason)
             self._health.set_condition(diag.Level.STALE, reason)
@@ -473,9 +482,13 @@ class ControllerNode(Node):
         if self._inputs_stale:
             self._inputs_stale = False
             if self._realtime:
-                self._controller.reset()
+                spell_s = (t_ns - self._stale_since_ns) / _NS
+                restart = spell_s > self._params["restart_after_s"]
+                if restart:
+                    self._controller.reset()
                 self._hold.release()
-                self.get_logger().info("inputs are back: controller restarted")
+                what = "restarted" if restart else "resumed"
+                self.get_logger().info(f"inputs are back after {spell_s:.2f} s: controller {what}")
             self._health.set_condition(diag.Level.OK, "running")
         output = self._controller.update(state, reference, dt)
         if not output.valid:
