@@ -35,7 +35,8 @@ away the integrators' estimate of the current and payload (against the bridge do
 runs with such restarts gave 13-154 mm of EE RMS, runs without 8-9 mm). /diagnostics carries
 the ages of the inputs at each step, the step period and the sense-to-command latency (median,
 p99, max).
-``realtime_priority`` and ``cpu_affinity`` set the scheduling of the executor thread.
+``realtime_priority`` and ``cpu_affinity`` set the scheduling of the executor thread and of the
+middleware's threads (uvms_ros.scheduling).
 
 Frames: ``frame_convention`` (ned | enu), ``world_frame_id``, ``body_frame_id`` say how the
 driver's ``odometry`` and ``controller/wrench`` are framed (msg_defs.convert.WireFrames); the
