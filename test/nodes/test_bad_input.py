@@ -334,7 +334,7 @@ def test_a_backward_jump_of_the_clock_restarts_the_lockstep_planner(ros: Any) ->
     scenario = load_scenario(scenario_path("paper_arc"))
     joints = scenario.description.arm_joints
     listener = ros.listen("planner/ee_reference")
-    ros.add(
+    planner = ros.add(
         PlannerNode(
             context=ros.context, parameter_overrides=[Parameter("use_sim_time", value=True)]
         )
@@ -342,10 +342,15 @@ def test_a_backward_jump_of_the_clock_restarts_the_lockstep_planner(ros: Any) ->
     feeder = ros.add(Feeder(context=ros.context))
     clock = publisher(feeder, CLOCK)
     ros.spin_until(lambda: feeder.ready(1), 10.0, "the planner to subscribe")
+    ros.spin_until(lambda: clock.get_subscription_count() >= 1, 10.0, "the planner's /clock")
 
     def step(t: float) -> None:
         clock.publish(clock_msg(t))
-        ros.spin_for(0.05)  # the planner's clock takes the new time before the state comes
+        ros.spin_until(  # the planner's clock takes the new time before the state comes
+            lambda: planner.get_clock().now().nanoseconds == round(t * 1e9),
+            5.0,
+            f"the planner's clock at {t} s",
+        )
         feeder.send(
             *zip(
                 (ODOMETRY.name, JOINT_STATES.name),

@@ -18,6 +18,7 @@ from uvms_model.state import UvmsState
 from uvms_planner.node import PlannerNode
 from uvms_ros import diagnostics as diag
 from uvms_ros.endpoints import publisher
+from uvms_ros.matching import stamp_key
 
 SCENARIO = load_scenario(scenario_path("paper_arc"))
 JOINTS = SCENARIO.description.arm_joints
@@ -46,6 +47,12 @@ class StillVehicle(Node):
         (self._odometry, self._joints)[which].publish(messages[which])
 
 
+def _holds(planner: PlannerNode, state: UvmsState) -> bool:
+    """Whether the real-time planner's latest odometry is that of ``state`` (its position)."""
+    latest = planner._odometry.latest
+    return latest is not None and np.allclose(latest.value[0], state.p)
+
+
 def _position(msg: Any) -> np.ndarray:
     p = msg.pose.pose.position
     return np.array([p.x, p.y, p.z])
@@ -55,7 +62,7 @@ def test_the_path_starts_at_the_ee_when_the_planner_is_armed(ros: Any) -> None:
     vehicle = ros.add(StillVehicle(_away([2.0, -3.0, 1.0], 60.0), context=ros.context))
     listener = ros.listen(EE_REFERENCE.name)
     references = listener.messages[EE_REFERENCE.name]
-    ros.add(
+    planner = ros.add(
         PlannerNode(
             context=ros.context,
             parameter_overrides=[
@@ -79,7 +86,9 @@ def test_the_path_starts_at_the_ee_when_the_planner_is_armed(ros: Any) -> None:
 
     for offset, yaw in (([2.0, -3.0, 1.0], 60.0), ([-1.0, 4.0, 0.5], -120.0)):
         vehicle.state = _away(offset, yaw)
-        ros.spin_for(0.1)  # the planner's latest inputs are the new state
+        ros.spin_until(  # no odometry of the old state is left on its way to the planner
+            lambda: _holds(planner, vehicle.state), 10.0, "the planner to hold the new state"
+        )
         ros.arm(True, "uvms_planner")
         first = len(references)
         ros.spin_until(lambda first=first: len(references) > first + 5, 20.0, "references")
@@ -88,7 +97,11 @@ def test_the_path_starts_at_the_ee_when_the_planner_is_armed(ros: Any) -> None:
         np.testing.assert_allclose(start, p_ee, atol=1e-4)
         assert np.linalg.norm(start - POINT_A) > 1.0
         ros.arm(False, "uvms_planner")
-        ros.spin_for(0.2)
+        ros.spin_until(  # what it published before it was disarmed has arrived
+            lambda: stamp_key(references[-1].header.stamp) == planner._last_t_ns,
+            10.0,
+            "the planner's last reference",
+        )
         stopped = len(references)
         ros.spin_for(0.5)
         assert len(references) == stopped, "references after disarming"
