@@ -178,7 +178,7 @@ def test_a_recorder_paused_mid_run_still_records_every_step(tmp_path, graph_tool
     """The publishers keep PUBLISHER_DEPTH samples for a reader that has not acknowledged them:
     a recorder starved of CPU (SIGSTOP for 0.4 s, some 60 lockstep steps) catches up, and the
     bag holds every step of every topic."""
-    with _graph_run(graph_tools, tmp_path, 10.0) as (run, run_dir, probe):
+    with _graph_run(graph_tools, tmp_path, 5.0) as (run, run_dir, probe):
         graph_tools.wait_for(lambda: probe.sim_time >= 1.0, 60, "t >= 1 s")
         recorder = graph_tools.node_pid(run_dir, "recorder")
         os.kill(recorder, signal.SIGSTOP)
@@ -195,8 +195,9 @@ def test_a_recorder_paused_mid_run_still_records_every_step(tmp_path, graph_tool
         stamps = {c.topic: set() for c in reader.connections}
         for connection, timestamp, _ in reader.messages():
             stamps[connection.topic].add(timestamp)
-    # t_0 .. t_1000, 10 s at 100 Hz (long enough that the probe sees t = 1 s before the end)
-    every_step = {round(k * 1e7) for k in range(1001)}
+    # t_0 .. t_500, 5 s at 100 Hz: the probe sees t = 1 s and the 0.4 s pause well before the end
+    # (the test below sees t = 2 s of a 3 s run)
+    every_step = {round(k * 1e7) for k in range(501)}
     for topic in ("/odometry", "/joint_states", "/planner/ee_reference", "/controller/wrench"):
         assert stamps[topic] >= every_step, (topic, sorted(every_step - stamps[topic])[:5])
 
