@@ -1,5 +1,7 @@
-"""Shared fixtures: the default description, seeded random UVMS states, and the bag of one short
-lockstep run of the graph shared by the tests that read a bag (made once per session)."""
+"""Shared fixtures: the default description, seeded random UVMS states, the bag of one short
+lockstep run of the graph shared by the tests that read a bag, and the library closed loop of
+paper_arc's proposed_c1 shared by the tests that compare a bag with it (each made once per
+session)."""
 
 import contextlib
 import os
@@ -84,6 +86,16 @@ def short_run_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
     root = tmp_path_factory.getbasetemp() / "uvms_short_run"
     text = f"extends: paper_arc\nname: short_arc\nduration_s: {SHORT_RUN_S}\n"
     return uvms_run(text, "short_arc", SHORT_RUN_CASE, root)
+
+
+@pytest.fixture(scope="session")
+def paper_arc_loop():
+    """The library closed loop (uvms_bringup.closed_loop.run_case) of the full paper_arc
+    scenario, proposed_c1: its RunResult (read it, do not change it)."""
+    from uvms_bringup.closed_loop import run_case
+    from uvms_model.scenario import load_scenario, scenario_path
+
+    return run_case(load_scenario(scenario_path("paper_arc")), "proposed_c1")
 
 
 @pytest.fixture

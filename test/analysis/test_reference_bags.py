@@ -28,8 +28,6 @@ from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader
 
 from uvms_analysis.run_record import metrics_from_bag
-from uvms_bringup.closed_loop import run_case
-from uvms_model.scenario import load_scenario, scenario_path
 
 BAGS = Path(__file__).resolve().parents[2] / "bags"
 CASES = ("pse_c1", "wpse_c1", "proposed_c1", "proposed_c2")
@@ -109,9 +107,8 @@ def test_the_article_facts_hold_on_the_reference_bags(metrics):
 
 
 @pytest.mark.slow
-def test_the_closed_loop_of_today_reproduces_the_proposed_c1_bag(metrics):
-    scenario = load_scenario(scenario_path("paper_arc"))
-    result = run_case(scenario, "proposed_c1")
+def test_the_closed_loop_of_today_reproduces_the_proposed_c1_bag(metrics, paper_arc_loop):
+    result = paper_arc_loop
     bag = metrics["proposed_c1"]
     keys = [key for key in bag if key not in BAG_ONLY]
     tolerance = (CLOSED_LOOP_RTOL, CLOSED_LOOP_ATOL)

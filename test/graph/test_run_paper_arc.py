@@ -2,7 +2,9 @@
 
 One run (module fixture) serves every test: the metrics computed from its bag equal the library
 closed loop's (same cores, same order, ARCHITECTURE.md 4), every topic holds the messages its
-rate implies, and the bag opens with rosbags and with the mcap reader, its metadata intact.
+rate implies, and the bag opens with rosbags and with the mcap reader, its metadata intact. The
+bag is read back (read_run) once and analysed (`uvms analyse`) once, for the tests that look at
+what those give.
 """
 
 from __future__ import annotations
@@ -17,12 +19,9 @@ from rosbags.interfaces import QosDurability, QosReliability
 from rosbags.rosbag2 import Reader
 
 from uvms_analysis.analyse import analyse
-from uvms_analysis.figures import plot_run
 from uvms_analysis.run_record import read_run
 from uvms_analysis.series import figure_series
-from uvms_bringup.closed_loop import run_case
 from uvms_bringup.visual import ROBOT_DESCRIPTION_TOPIC, TF_STATIC_TOPIC
-from uvms_model.scenario import load_scenario, scenario_path
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -75,8 +74,22 @@ def run(tmp_path_factory, graph_tools):
 
 
 @pytest.fixture(scope="module")
-def library():
-    return run_case(load_scenario(scenario_path("paper_arc")), CASE).metrics
+def library(paper_arc_loop):
+    assert paper_arc_loop.metrics["case"] == CASE
+    return paper_arc_loop.metrics
+
+
+@pytest.fixture(scope="module")
+def recorded(run):
+    """read_run of the run's bag: (RunRecord, extras)."""
+    return read_run(run["out"] / "bag")
+
+
+@pytest.fixture(scope="module")
+def analysed(run, tmp_path_factory):
+    """`uvms analyse` of the run's bag: (exit code, output folder)."""
+    out = tmp_path_factory.mktemp("analysed")
+    return analyse([run["out"] / "bag"], out), out
 
 
 def test_metrics_from_the_bag_equal_the_library_closed_loop(run, library):
@@ -133,8 +146,8 @@ def test_the_bag_opens_with_rosbags_and_mcap_and_keeps_the_run_metadata(run):
     assert len(stored["git_revision"].removesuffix("-dirty")) in (40, len("unknown"))
 
 
-def test_read_run_rebuilds_the_whole_run_with_its_scenario_and_case(run):
-    record, extras = read_run(run["out"] / "bag")
+def test_read_run_rebuilds_the_whole_run_with_its_scenario_and_case(recorded):
+    record, extras = recorded
     assert record.t.size == STEPS
     assert extras["incomplete_steps"] == 0 and not extras["missing"] and not extras["conflicts"]
     assert extras["case"] == CASE
@@ -152,25 +165,29 @@ def test_the_run_folder_holds_the_logs_and_the_parameters(run):
     assert "Traceback" not in run["stderr"]
 
 
-def test_figure_series_and_figures_come_from_the_bag(run, tmp_path):
-    bag = run["out"] / "bag"
-    record, extras = read_run(bag)
-    series = figure_series(bag, extras["stamps_ns"])
+def test_figure_series_and_figures_come_from_the_bag(run, recorded, analysed):
+    _, extras = recorded
+    series = figure_series(run["out"] / "bag", extras["stamps_ns"])
     assert series["vehicle_p"].shape == (STEPS, 3) and np.all(np.isfinite(series["vehicle_p"]))
     assert series["zeta_r"].shape == (STEPS, 9) and np.all(np.isfinite(series["zeta_r"]))
     assert set(series["gains"]) == {"alpha_jl", "alpha_va", "beta"}
     assert series["sliding"].shape == (STEPS, 6)
-    files = plot_run(record, tmp_path, CASE, **series)
-    assert len(files) == 10
+    # `uvms analyse` plots them from the bag: every figure (the joints' too: it gives the joint
+    # limits), those of the series included
+    figures = {path.name for path in (analysed[1] / CASE).glob("*.png")}
+    assert len(figures) == 11
+    assert {"vehicle_position.png", "joint_velocity_reference.png"} <= figures
+    assert {"fuzzy_gains.png", "sliding_variable.png", "joint_positions.png"} <= figures
 
 
-def test_uvms_analyse_rewrites_the_metrics_and_figures_from_the_bag(run, tmp_path):
-    assert analyse([run["out"] / "bag"], tmp_path) == 0
-    ours = json.loads((tmp_path / CASE / "metrics.json").read_text())
+def test_uvms_analyse_rewrites_the_metrics_and_figures_from_the_bag(run, analysed):
+    code, out = analysed
+    assert code == 0
+    ours = json.loads((out / CASE / "metrics.json").read_text())
     runner = json.loads((run["out"] / "metrics.json").read_text())
     for key in SIMULATED:
         assert ours[key] == runner[key], key
-    assert (tmp_path / CASE / "ee_path_3d.png").is_file()
+    assert (out / CASE / "ee_path_3d.png").is_file()
 
 
 def test_uvms_analyse_refuses_a_folder_that_is_no_bag(tmp_path, capsys):
