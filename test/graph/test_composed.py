@@ -1,10 +1,12 @@
 """`uvms run --composed` (the four nodes in one process) records what the multi-process run does.
 
-A 2 s lockstep run of each, at the same time on their own domains: the same metrics (but the
-wall-clock ones) and the same messages in the bag read back (every topic but /diagnostics, whose
-reports come on a wall-clock timer); the order of arrival within a step may differ, the set of
-(topic, stamp, serialized bytes) may not. The composed run twice: on the default executor and on
-rclpy's EventsExecutor (UVMS_COMPOSED_EXECUTOR=events, bench/bench_composed.py's evaluation).
+A 2 s lockstep run of each: the same metrics (but the wall-clock ones) and the same messages in
+the bag read back (every topic but /diagnostics, whose reports come on a wall-clock timer); the
+order of arrival within a step may differ, the set of (topic, stamp, serialized bytes) may not.
+The multi-process run is the session's shared short run (test/conftest.py short_run_bag: its
+scenario file and case); the composed run twice, at the same time on their own domains: on the
+default executor and on rclpy's EventsExecutor (UVMS_COMPOSED_EXECUTOR=events,
+bench/bench_composed.py's evaluation).
 """
 
 from __future__ import annotations
@@ -22,19 +24,18 @@ WALL_CLOCK = ("real_time_factor", "wall_time_s", "domain_id", "git_revision")
 
 
 def test_composed_run_records_the_same_bag_and_metrics_as_the_multi_process_run(
-    tmp_path, graph_tools, monkeypatch
+    tmp_path, graph_tools, monkeypatch, short_run_bag
 ):
-    scenario = graph_tools.short_scenario(tmp_path / "scenarios", duration_s=2.0)
+    assert short_run_bag.parent.name == CASE
+    scenario = short_run_bag.parents[2] / "scenarios" / "short_arc.yaml"  # the shared run's
+    assert "duration_s: 2.0" in scenario.read_text()
     runs = {}
-    for name, extra, executor in (
-        ("multi", (), "single"),
-        ("composed", ("--composed",), "single"),
-        ("events", ("--composed",), "events"),
-    ):
+    for name, executor in (("composed", "single"), ("events", "events")):
         monkeypatch.setenv(EXECUTOR_VARIABLE, executor)  # start_run copies the environment
         runs[name] = graph_tools.start_run(
-            "--scenario", str(scenario), "--case", CASE, "--out", str(tmp_path / name), *extra
-        )
+            "--scenario", str(scenario), "--case", CASE, "--out", str(tmp_path / name),
+            "--composed",
+        )  # fmt: skip
     try:
         results = {name: run.communicate(timeout=300) for name, run in runs.items()}
     finally:
@@ -42,12 +43,14 @@ def test_composed_run_records_the_same_bag_and_metrics_as_the_multi_process_run(
             graph_tools.stop_process(run)
     for name, run in runs.items():
         assert run.returncode == 0, results[name][1]
-    assert (tmp_path / "composed" / CASE / "logs" / "composed.log").is_file()
-    assert (tmp_path / "events" / CASE / "logs" / "composed.log").is_file()
-    assert not (tmp_path / "composed" / CASE / "logs" / "plant.log").exists()
+    folders = {"multi": short_run_bag.parent, **{name: tmp_path / name / CASE for name in runs}}
+    assert (folders["composed"] / "logs" / "composed.log").is_file()
+    assert (folders["events"] / "logs" / "composed.log").is_file()
+    assert not (folders["composed"] / "logs" / "plant.log").exists()
+    assert (folders["multi"] / "logs" / "plant.log").is_file()
 
     metrics = {
-        name: json.loads((tmp_path / name / CASE / "metrics.json").read_text()) for name in runs
+        name: json.loads((folder / "metrics.json").read_text()) for name, folder in folders.items()
     }
     for values in metrics.values():
         for key in WALL_CLOCK:
@@ -57,7 +60,7 @@ def test_composed_run_records_the_same_bag_and_metrics_as_the_multi_process_run(
     assert metrics["multi"]["steps"] == 201
 
     multi, composed, events = (
-        sorted(graph_tools.topic_bytes(tmp_path / name / CASE / "bag", exclude=("/diagnostics",)))
+        sorted(graph_tools.topic_bytes(folders[name] / "bag", exclude=("/diagnostics",)))
         for name in ("multi", "composed", "events")
     )
     assert len(multi) > 13 * 201
