@@ -175,7 +175,8 @@ def test_a_lockstep_controller_without_parameters_answers_zero(ros: Any) -> None
     listener = ros.listen("controller/wrench", "controller/joint_effort")
     ros.add(ControllerNode(context=ros.context))
     ros.add(Bridge(context=ros.context))
-    ros.spin_until(lambda: len(commands(listener)) >= 20, 15.0, "20 answered stamps")
+    # 0.4 s of the bridge alone; over 15 s once in the suite at a load of 14 on 2 cores
+    ros.spin_until(lambda: len(commands(listener)) >= 20, 60.0, "20 answered stamps")
     assert all(np.all(tau == 0.0) for _, tau in commands(listener))
     ros.arm(True)
     ros.spin_until(lambda: any(np.any(tau != 0) for _, tau in commands(listener)), 10.0, "τ")
