@@ -64,28 +64,10 @@ def test_the_loop_closes_with_separate_stamps_and_delayed_odometry(tmp_path):
     assert metrics["max_abs_pitch_deg"] < 20.0
 
 
-# One run holds both faults of the double, far enough apart that neither reaches the other's
-# windows: a NaN odometry at 4 s (its test reads 4.5-6.5 s), then no odometry from 7 s for 1.5 s
-# (its test reads from 6 s to the end). One 11 s run instead of a 12 s and an 8 s one.
-NAN_AT_S = 4.0
-GAP_START_S, GAP_S = 7.0, 1.5
-
-
-@pytest.fixture(scope="module")
-def faults(tmp_path_factory):
-    """The run with the NaN odometry and the odometry gap, and its bag read back by topic."""
-    result = _run(
-        tmp_path_factory.mktemp("faults"),
-        11.0,
-        "--nan-odometry-at", str(NAN_AT_S),
-        "--odometry-gap", str(GAP_START_S), str(GAP_S),
-    )  # fmt: skip
-    return result, read_messages(result.bag).by_topic
-
-
-def test_failsafe_within_two_periods_of_the_state_stopping_and_recovery(faults):
-    _, by_topic = faults
-    gap = GAP_S
+def test_failsafe_within_two_periods_of_the_state_stopping_and_recovery(tmp_path):
+    gap_start, gap = 6.0, 1.5
+    result = _run(tmp_path, 12.0, "--odometry-gap", str(gap_start), str(gap))
+    by_topic = read_messages(result.bag).by_topic
     t_odom, _ = _series(by_topic, "odometry", lambda m: 0)
     steps = np.diff(t_odom)
     hole = int(np.argmax(steps))
@@ -106,8 +88,9 @@ def test_failsafe_within_two_periods_of_the_state_stopping_and_recovery(faults):
     assert after.sum() > 100 and zero[after].mean() < 0.02, "no recovery after the gap"
 
 
-def test_a_nan_state_is_rejected_and_nothing_non_finite_comes_back(faults):
-    result, by_topic = faults
+def test_a_nan_state_is_rejected_and_nothing_non_finite_comes_back(tmp_path):
+    result = _run(tmp_path, 8.0, "--nan-odometry-at", "4.0")
+    by_topic = read_messages(result.bag).by_topic
     _, x = _series(by_topic, "odometry", lambda m: m.pose.pose.position.x)
     assert np.isnan(x).sum() == 1, "the double's NaN odometry is not in the bag"
     assert result.metrics["non_finite_commands"] == 0
@@ -120,12 +103,7 @@ def test_a_nan_state_is_rejected_and_nothing_non_finite_comes_back(faults):
     t_cmd, wrench = _series(by_topic, "controller/wrench", _wrench)
     t_nan = next(s / 1e9 for s, m in by_topic["odometry"] if np.isnan(m.pose.pose.position.x))
     after = (t_cmd > t_nan + 0.5) & (t_cmd < t_nan + 2.5)
-    # Controlled on (nearly) every period: a NaN kept in the state would leave the failsafe's
-    # zero or nothing from here on. Not on every one: at a load of 9 on 2 cores one run had some
-    # of these 200 periods on the failsafe (not examined; a loaded machine can starve the double
-    # past the 0.1 s odometry timeout, test/graph/test_isolation.py saw 3.4 s once).
-    zero = np.all(wrench[after] == 0.0, axis=1)
-    assert after.sum() > 150 and zero.mean() < 0.05, f"loop not kept: {zero.sum()} failsafe"
+    assert after.sum() > 150 and np.any(wrench[after] != 0.0, axis=1).all(), "loop not kept"
 
 
 ENU_NODES = {"frame_convention": "enu", "world_frame_id": "odom", "body_frame_id": "base_link"}
