@@ -2,7 +2,8 @@
 
 The article's scenario (paper_arc), proposed_c1, real time on the wall clock, against the bridge
 double (uvms_bringup.bridge_double: its own simulator, not the plant) with odometry at 50 Hz
-published 20 ms after sampling and joint_states at 100 Hz sampled 3.7 ms apart:
+published 20 ms after sampling and joint_states at 100 Hz sampled 3.7 ms apart, the controller
+on the delay-aware c1 gains of config/params/vehicle/controller.yaml (delay compensation off):
 
 * ``quiet``: nothing else running (the nodes' default real-time priorities);
 * ``load+prio``: two CPU-bound background processes (``python -c 'while True: pass'``, killed
@@ -31,7 +32,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from uvms_bringup.double_rig import RigSpec, run_against_double
+from uvms_bringup.double_rig import RigSpec, delay_aware_c1_gains, run_against_double
 from uvms_bringup.runner import RunError
 
 DRIVERS = (
@@ -66,7 +67,7 @@ def _one(
         duration_s=duration_s,
         double_options=double,
         planner=nodes,
-        controller=nodes,
+        controller={**nodes, **delay_aware_c1_gains()},
         background=background,
     )
     try:

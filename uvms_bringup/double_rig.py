@@ -29,9 +29,22 @@ from uvms_bringup.domains import DomainLease, graph_environment
 from uvms_bringup.monitor import GraphMonitor
 from uvms_bringup.processes import NODE_NAMES, NodeProcess, node_command
 from uvms_bringup.runner import PUBLISHES, STARTUP_TIMEOUT_S, RunError, resolve_scenario
+from uvms_model.paths import config_dir, ros_parameters
 
 BACKGROUND_LOAD: Final = (sys.executable, "-c", "while True: pass")
 EXTRA_WALL_S: Final = 60.0  # wall time beyond the double's duration before giving up [s]
+
+
+def delay_aware_c1_gains() -> dict[str, object]:
+    """The c1 gains of the real-time profile config/params/vehicle/controller.yaml (the file
+    says why: the defaults' sliding-loop bandwidth loses its phase margin at 20 ms of delay), as
+    the controller's c1.* parameters; the rest of that file is for a vehicle (ENU, PWM), not the
+    double's NED wrench loop."""
+    vehicle = config_dir() / "params" / "vehicle" / "controller.yaml"
+    return {
+        f"c1.{key}": value
+        for key, value in ros_parameters("uvms_controller", vehicle)["c1"].items()
+    }
 
 
 @dataclass(frozen=True)

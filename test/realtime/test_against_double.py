@@ -11,8 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from uvms_analysis.bag import read_messages
-from uvms_bringup.double_rig import RigSpec, run_against_double
-from uvms_model.paths import config_dir, ros_parameters
+from uvms_bringup.double_rig import RigSpec, delay_aware_c1_gains, run_against_double
 
 CONTROL_PERIOD_S = 0.01  # paper_arc's 100 Hz
 ODOMETRY_TIMEOUT_S = 0.1
@@ -47,17 +46,6 @@ def _wrench(msg):
     return [w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z]
 
 
-def _delay_aware_gains() -> dict[str, object]:
-    """The c1 gains of the real-time profile config/params/vehicle/controller.yaml (the file
-    says why: the defaults' sliding-loop bandwidth loses its phase margin at this delay), as the
-    controller's c1.* parameters; the rest of that file is for a vehicle (ENU, PWM), not here."""
-    vehicle = config_dir() / "params" / "vehicle" / "controller.yaml"
-    return {
-        f"c1.{key}": value
-        for key, value in ros_parameters("uvms_controller", vehicle)["c1"].items()
-    }
-
-
 def test_the_loop_closes_with_separate_stamps_and_delayed_odometry(tmp_path):
     """The loop through the double, odometry 50 Hz and 20 ms late, on the delay-aware gains
     (delay compensation off, the default). Measured (12 s, the 2-core machine shared with other
@@ -67,7 +55,7 @@ def test_the_loop_closes_with_separate_stamps_and_delayed_odometry(tmp_path):
     at load 8-10 (48 mm, 58 deg) and two CPU hogs lost every run (405, 470 mm). On the default
     gains (K = 140 1/s) earlier runs gave 78 and 117 mm; the library loop with the double's model
     21 mm, 45 deg (12 s): at this delay they have no phase margin left."""
-    result = _run(tmp_path, 12.0, **_delay_aware_gains())
+    result = _run(tmp_path, 12.0, **delay_aware_c1_gains())
     metrics = result.metrics
     print(metrics, result.controller_status, result.double_output)
     assert metrics["non_finite_commands"] == 0
