@@ -107,16 +107,21 @@ class GraphMonitor:
         """Whether the recorder reports ``what`` >= ``at_least`` for each of ``topics``
         (``matched``: matched publishers, ``received``: messages, ``last_stamp``: the newest
         stamp received [ns])."""
+        return not self.recorder_lacks(what, topics, at_least)
+
+    def recorder_lacks(self, what: str, topics: Sequence[Topic], at_least: int = 1) -> list[str]:
+        """The topics (absolute names) of ``topics`` for which the recorder does not report
+        ``what`` >= ``at_least`` (see :meth:`recorder_reports`): all of them before its first
+        report."""
         status = self.status(NODE_NAMES["recorder"])
-        if status is None:
-            return False
-        values = status[3]
+        values = status[3] if status is not None else {}
+        lacking = []
         for topic in topics:
             absolute = topic.name if topic.name.startswith("/") else f"/{topic.name}"
             count = values.get(f"{what} {absolute}")
             if count is None or int(count) < at_least:
-                return False
-        return True
+                lacking.append(absolute)
+        return lacking
 
     def read_parameters(self, node_name: str, timeout_s: float = 30.0) -> ParameterRead:
         """Start reading every parameter of a node (its parameter services); poll the result."""

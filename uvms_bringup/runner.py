@@ -125,7 +125,7 @@ from uvms_bringup.processes import MODULES, NODE_NAMES, NodeProcess, describe_ex
 from uvms_bringup.progress import Progress
 from uvms_bringup.realtime_limits import RealtimeLimits, realtime_failure, realtime_report
 from uvms_ros import diagnostics as diag
-from uvms_ros.process import END_SIGNAL
+from uvms_ros.process import END_SIGNAL, START_SIGNAL
 from uvms_ros.realtime import MODES
 
 # What each node publishes (msg_defs.topics): the recorder must be matched with all of it before
@@ -135,13 +135,14 @@ PUBLISHES: Final[Mapping[str, tuple[Topic, ...]]] = {
     "controller": (WRENCH_COMMAND, JOINT_EFFORT_COMMAND, CONTROLLER_INTERNALS),
     "plant": (CLOCK, ODOMETRY, JOINT_STATES, EE_POSE, DISTURBANCE, THRUSTERS),
 }
-# What reaches the recorder before the first step (lockstep, controller paused): the plant
-# re-publishes step 0 (all of its topics but plant/thrusters, which comes with the first command)
-# and the planner answers it. A message received proves that its publisher sends to the
-# recorder; a matched subscription alone does not (DDS matches each end on its own).
-BEFORE_FIRST_STEP: Final = frozenset(
-    {CLOCK, ODOMETRY, JOINT_STATES, EE_POSE, DISTURBANCE, *PUBLISHES["planner"]}
-)
+# What the plant re-publishes before its first step (lockstep: until the first command; real
+# time: while its clock is held at 0): all of its topics but plant/thrusters, which comes with
+# the first command.
+PLANT_STEP_0: Final = frozenset({CLOCK, ODOMETRY, JOINT_STATES, EE_POSE, DISTURBANCE})
+# What reaches the recorder before the first step (lockstep, controller paused): the plant's
+# step 0 and the planner's answer to it. A message received proves that its publisher sends to
+# the recorder; a matched subscription alone does not (DDS matches each end on its own).
+BEFORE_FIRST_STEP: Final = PLANT_STEP_0 | frozenset(PUBLISHES["planner"])
 
 STARTUP_TIMEOUT_S: Final = 60.0  # each start-up stage [s of wall time]
 # Lockstep, after the plant's exit: how long to wait for the recorder to report the last step of
@@ -238,6 +239,8 @@ def node_overrides(spec: RunSpec) -> dict[str, dict[str, Any]]:
         },
         "plant": {"scenario": scenario, "mode": spec.mode, "exit_on_finish": True},
     }
+    if spec.mode == "realtime" and not spec.composed:  # its clock waits for the recorder
+        overrides["plant"]["start_on_signal"] = True
     for role, extra in spec.extra_parameters.items():
         overrides[role].update(extra)
     return overrides
@@ -344,15 +347,20 @@ class _Run:
         what: str,
         timeout_s: float,
         roles: Sequence[str] | None = None,
+        lacking: Callable[[], str | None] | None = None,
     ) -> None:
-        """Wait (polling) until ``condition``; RunError on timeout, a dead node (of ``roles``,
-        default all) or Ctrl-C."""
+        """Wait (polling) until ``condition``; RunError on timeout (then ``lacking()`` says what
+        was still missing, if given), a dead node (of ``roles``, default all) or Ctrl-C."""
         deadline = time.monotonic() + timeout_s
         while not condition():
             self.check_interrupt()
             self.check_alive(roles)
             if time.monotonic() > deadline:
-                raise RunError(f"{self.spec.case}: timed out after {timeout_s:.0f} s {what}")
+                detail = lacking() if lacking is not None else None
+                raise RunError(
+                    f"{self.spec.case}: timed out after {timeout_s:.0f} s {what}"
+                    + (f": {detail}" if detail else "")
+                )
             time.sleep(0.02)
 
     def check_interrupt(self) -> None:
@@ -502,32 +510,48 @@ class _Run:
         self.read_parameters(("planner", "controller"))
         self.wait_until(self.poll_parameters, "reading the parameters", STARTUP_TIMEOUT_S)
         # Lockstep: hold the controller while the plant starts, so that no step is taken before
-        # the recorder hears the plant. Real time: the plant holds its clock at 0 until the graph
-        # (the recorder's subscriptions among it) hears it (start_when_heard).
+        # the recorder hears the plant and the planner's answer to step 0. Real time: the plant
+        # holds its clock at 0 (start_when_heard, start_on_signal) until START_SIGNAL, sent once
+        # the recorder hears its step 0 (the planner answers only once the clock runs).
         pause = spec.mode == "lockstep"
         if pause:
             self.processes["controller"].send(signal.SIGSTOP)
-        self.start("plant")
-        # plant/thrusters, first sent with the first command, on the writer's side too.
-        thrusters = bool(self.recorded((THRUSTERS,)))
+        plant = self.start("plant")
+        received = self.recorded(BEFORE_FIRST_STEP if pause else PLANT_STEP_0)
+        heard = "the plant and the planner" if pause else "the plant (its clock held at 0)"
         self.wait_until(
-            lambda: (
-                monitor.recorder_reports("matched", self.recorded(PUBLISHES["plant"]))
-                and monitor.recorder_reports("received", self.recorded(BEFORE_FIRST_STEP))
-                and (
-                    not thrusters
-                    or _reported_at_least(monitor, NODE_NAMES["plant"], diag.THRUSTER_READERS, 1)
-                )
-            ),
-            "waiting for the recorder to hear the plant and the planner",
+            lambda: self._plant_unheard(received) is None,
+            f"waiting for the recorder to hear {heard}",
             STARTUP_TIMEOUT_S,
+            lacking=lambda: self._plant_unheard(received),
         )
-        self.note("the recorder hears the plant and the planner")
+        self.note(f"the recorder hears {heard}")
         if pause:
             self.processes["controller"].send(signal.SIGCONT)
             self.note("controller continued (SIGCONT)")
+        else:
+            plant.send(START_SIGNAL)
+            self.note(f"{START_SIGNAL.name} to the plant: its clock starts")
         self.read_parameters(("plant",))  # answered between steps, polled below
         self._step_until_done("plant")
+
+    def _plant_unheard(self, received: Sequence[Topic]) -> str | None:
+        """What the recorder has not reported yet of the plant (every recorded plant topic
+        matched, ``received`` received, plant/thrusters matched on the plant's side too: it is
+        first sent with the first command); None: nothing."""
+        monitor = self.monitor
+        assert monitor is not None
+        unmatched = monitor.recorder_lacks("matched", self.recorded(PUBLISHES["plant"]))
+        unreceived = monitor.recorder_lacks("received", received)
+        missing = [
+            f"{what} {', '.join(topics)}"
+            for what, topics in (("not matched", unmatched), ("nothing received on", unreceived))
+            if topics
+        ]
+        readers = _reported_at_least(monitor, NODE_NAMES["plant"], diag.THRUSTER_READERS, 1)
+        if self.recorded((THRUSTERS,)) and not readers:
+            missing.append(f"the plant reports no reader of {THRUSTERS.name}")
+        return "; ".join(missing) or None
 
     def _run_composed(self) -> None:
         """The same sequence with the four nodes in one process: in lockstep the controller is

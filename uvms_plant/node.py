@@ -52,7 +52,12 @@ commands among them. A planner and controller on use_sim_time step on timers of 
 clock that ran before they heard it spent its first seconds on the failsafe (2.6 s at a load of 6
 on 2 cores, issue 9); held, it starts when they can answer, and runs on the wall clock from then
 on. After ``startup_timeout_s`` without the graph it starts anyway (a WARN names what it lacked;
-0 waits forever); ``start_when_heard: false`` starts it at once. The wall time of the
+0 waits forever); ``start_when_heard: false`` starts it at once. With ``start_on_signal`` (set by
+uvms run) it also waits, without a timeout of its own, for START_SIGNAL (SIGUSR1,
+uvms_ros.process): the graph's check sees the plant's writers matched, not the recorder's
+readers (DDS matches the two ends separately; one run's recorder heard the plant 2.9 s into its
+clock), so the runner sends it once the recorder reports it heard every plant topic
+(uvms_bringup.runner), and fails the run if that does not come. The wall time of the
 "finished" line counts from the clock's start.
 
 In both modes a state that diverges (not finite, or beyond the ``max_*`` bounds:
@@ -104,7 +109,7 @@ from uvms_ros import diagnostics as diag
 from uvms_ros.endpoints import publisher, subscription
 from uvms_ros.matching import StampMatcher, stamp_key
 from uvms_ros.parameters import declare_node_parameters, load_scenario_parameter
-from uvms_ros.process import END_SIGNAL, on_end_request
+from uvms_ros.process import END_SIGNAL, START_SIGNAL, on_request
 from uvms_ros.scheduling import apply_scheduling
 from uvms_ros.spin import run_node
 
@@ -192,7 +197,7 @@ class PlantNode(Node):
         self.create_timer(p["diagnostics_period_s"], self._health.report_period, clock=steady)
 
         if self._lockstep:
-            self._end_requested = on_end_request()  # before step 0: the runner may send it then
+            self._end_requested = on_request(END_SIGNAL)  # before step 0: the runner may send it
             self._stepper = LockstepStepper(self._sim, self._dt, steps_total, p, limits)
             self._run(self._stepper.start())
             self.create_timer(_WATCH_PERIOD_S, self._watch_lockstep, clock=steady)
@@ -211,6 +216,10 @@ class PlantNode(Node):
             # executor timer fires late whenever a callback runs, and every delay shifts it.
             self._pacer = Pacer(scenario.plant_step_s, self._tick_realtime)
             self._health.set_condition(diag.Level.STALE, "no commands yet: failsafe")
+            # Before the first step-0 message: the runner sends START_SIGNAL once it is heard.
+            self._start_signal = on_request(START_SIGNAL) if p["start_on_signal"] else None
+            self._heard_s: float | None = None  # when the graph heard the plant [s of wall time]
+            self._thruster_readers = 0  # reported at once while held (the runner waits on it)
             if held:
                 self._health.set_condition(diag.Level.OK, _HELD)
                 self._hold_timer = self.create_timer(
@@ -396,19 +405,38 @@ class PlantNode(Node):
 
     def _watch_start(self) -> None:
         """Executor thread, while the clock is held: start it once the graph hears the plant,
-        or after ``startup_timeout_s`` without (a warning names what it lacked)."""
+        or after ``startup_timeout_s`` without (a warning names what it lacked); with
+        ``start_on_signal``, not before START_SIGNAL either (no timeout for that)."""
+        readers = self._thrusters_pub.get_subscription_count()
+        if readers != self._thruster_readers:  # at once, not at the next periodic report
+            self._thruster_readers = readers
+            self._health.report()
         lacking = self._graph_lacks()
         waited = time.monotonic() - self._run_start
         timeout = self._params["startup_timeout_s"]
         if lacking is not None and not 0 < timeout < waited:
             return
+        start = self._start_signal
+        if start is not None and not start.is_set():
+            if self._heard_s is None:
+                self._heard_s = waited
+                heard = "the graph hears the plant" if lacking is None else "start-up timeout"
+                self.get_logger().info(
+                    f"{heard} after {waited:.2f} s: the clock waits for {START_SIGNAL.name} "
+                    "(the runner's, once the recorder hears the plant)"
+                )
+            return
         self._hold_timer.cancel()
         self._realtime.release()
         self._run_start = time.monotonic()
+        started = "clock started" if start is None else f"clock started on {START_SIGNAL.name}"
         if lacking is None:
-            self.get_logger().info(f"clock started: the graph heard the plant in {waited:.2f} s")
+            heard_s = waited if self._heard_s is None else self._heard_s
+            after = "" if start is None else f" after {waited:.2f} s"
+            heard = f"the graph heard the plant in {heard_s:.2f} s"
+            self.get_logger().info(f"{started}{after}: {heard}")
         else:
-            message = f"clock started after {waited:.2f} s without the graph: {lacking}"
+            message = f"{started} after {waited:.2f} s without the graph: {lacking}"
             self.get_logger().warning(message)
             self._health.event(diag.Level.WARN, message)
         self._report_stale()

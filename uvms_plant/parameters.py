@@ -44,6 +44,14 @@ PARAMETERS: Final = {
         "clock at once",
         read_only=True,
     ),
+    "start_on_signal": flag(
+        "realtime, with start_when_heard: hold the clock at 0 also until START_SIGNAL "
+        "(SIGUSR1), which uvms run sends once the recorder has heard the plant on every "
+        "recorded topic (DDS matches the two ends separately: the plant's writers matched do "
+        "not mean the recorder's readers are); no start-up timeout then, the runner's fails "
+        "the run",
+        read_only=True,
+    ),
     "republish_period_s": positive(
         "lockstep: wall-time period of the initial-state re-publication before the first command",
         "s",

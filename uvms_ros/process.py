@@ -8,9 +8,10 @@ With a handler that does nothing there, the shutdown alone ends the spin with
 ExternalShutdownException, which every main() catches: exit 0, nothing on stderr.
 
 END_SIGNAL (SIGUSR2) is the runner's request to a lockstep plant to end the run at its current
-step as if it had finished (uvms_plant.node): :func:`on_end_request` notes it in a flag that the
-node reads on its executor thread (a signal handler runs between any two bytecodes of the main
-thread, so it touches nothing else).
+step as if it had finished, START_SIGNAL (SIGUSR1) its release of a real-time plant's clock held
+at 0 (``start_on_signal``) once the recorder has heard the plant (uvms_plant.node):
+:func:`on_request` notes either in a flag that the node reads on its executor thread (a signal
+handler runs between any two bytecodes of the main thread, so it touches nothing else).
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ from typing import Final
 
 END_SIGNAL: Final = signal.SIGUSR2
 """The runner's request to a lockstep plant: finish the run at the current step."""
+START_SIGNAL: Final = signal.SIGUSR1
+"""The runner's release of a real-time plant's held clock: the recorder hears the plant."""
 
 
 def shut_down_on_sigint() -> None:
@@ -33,9 +36,10 @@ def _after_rclpy_shutdown(signum: int, frame: FrameType | None) -> None:
     """Nothing to do: rclpy's handler has shut the context down already."""
 
 
-def on_end_request() -> threading.Event:
-    """An event set by END_SIGNAL from now on (main thread only; elsewhere one never set)."""
+def on_request(signum: signal.Signals) -> threading.Event:
+    """An event set by ``signum`` (END_SIGNAL, START_SIGNAL) from now on (main thread only;
+    elsewhere one never set)."""
     requested = threading.Event()
     if threading.current_thread() is threading.main_thread():
-        signal.signal(END_SIGNAL, lambda signum, frame: requested.set())
+        signal.signal(signum, lambda signum, frame: requested.set())
     return requested

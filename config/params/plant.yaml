@@ -11,6 +11,7 @@ uvms_plant:
     startup_timeout_s: 60.0    # wall time to wait for the first commands (lockstep) or for the
                                # graph (real time, start_when_heard); 0: forever
     start_when_heard: true     # real time: /clock held at 0 until the graph hears the plant
+    start_on_signal: false     # real time: and until START_SIGNAL (uvms run: the recorder hears it)
     republish_period_s: 0.2    # lockstep: re-publication period of the initial state (read-only)
     max_missed_steps: 10       # lockstep: stop the run (ERROR, exit 1) after this many; 0: never
     command_timeout_s: 0.25    # real time: a command stamped longer ago is never applied (failsafe)

@@ -5,6 +5,8 @@ a loop of planner and controller on that clock is controlled from its first cont
 
 from __future__ import annotations
 
+import os
+import signal
 from typing import Any
 
 import numpy as np
@@ -15,6 +17,7 @@ from uvms_planner.node import PlannerNode
 from uvms_plant.node import ABORTED_EXIT_CODE, PlantNode
 from uvms_ros import diagnostics as diag
 from uvms_ros.matching import stamp_key
+from uvms_ros.process import START_SIGNAL
 
 REALTIME = [Parameter("mode", value="realtime"), Parameter("realtime_priority", value=0)]
 
@@ -65,6 +68,39 @@ def test_a_realtime_run_nobody_hears_holds_its_clock_at_0_then_finishes_with_exi
 
     def warned(status: Any) -> bool:
         return "clock started after" in status.message and "no command publisher" in status.message
+
+    assert listener.has_status("uvms_plant", warned)
+
+
+def test_a_plant_started_on_signal_holds_its_clock_past_its_startup_timeout_until_the_signal(
+    ros: Any,
+) -> None:
+    """start_on_signal (uvms run's, the recorder heard the plant): the start-up timeout without
+    the graph does not start the clock, START_SIGNAL does (with the timeout's warning)."""
+    listener = ros.listen("odometry")
+    previous = signal.getsignal(START_SIGNAL)
+    try:
+        plant = _plant(
+            ros,
+            0.1,
+            Parameter("start_when_heard", value=True),
+            Parameter("start_on_signal", value=True),
+            Parameter("startup_timeout_s", value=0.2),
+        )
+        # 50 held control periods of step 0: at least 0.5 s of wall time, past the timeout
+        ros.spin_until(lambda: len(listener.messages["odometry"]) >= 50, 20.0, "50 states")
+        assert plant._realtime.held
+        assert {stamp_key(msg.header.stamp) for msg in listener.messages["odometry"]} == {0}
+        os.kill(os.getpid(), START_SIGNAL)
+        ros.spin_until(plant.done.done, 20.0, "the run to end")
+    finally:
+        signal.signal(START_SIGNAL, previous)
+    assert plant.done.result() == 0
+    ros.spin_until(lambda: 100_000_000 in listener.by_stamp("odometry"), 5.0, "the last state")
+
+    def warned(status: Any) -> bool:
+        message = status.message
+        return f"clock started on {START_SIGNAL.name} after" in message and "no command" in message
 
     assert listener.has_status("uvms_plant", warned)
 
