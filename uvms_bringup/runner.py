@@ -41,10 +41,16 @@ controller is not paused: the plant holds its clock at 0 (re-publishing /clock 0
 state every control period, integrating nothing) until the graph hears it (``start_when_heard``,
 uvms_plant.node: the controller's command publishers matched with its subscriptions, and its
 /clock, odometry and joint_states publishers with every subscription the graph lists, the
-planner's, controller's, recorder's and monitor's once discovered), and planner and controller,
-stepping on timers of that clock, stay idle until it starts; so the run is controlled (and
-recorded) from its first control periods, and ``realtime.first_answer_s`` of metrics.json says
-when.
+planner's, controller's, recorder's and monitor's once discovered) and until the runner sends it
+START_SIGNAL (SIGUSR1, ``start_on_signal``), once the recorder reports every recorded plant
+topic matched, the held step 0 received and the plant ``thruster_readers`` (the plant's own check
+sees its writers matched, not the recorder's readers: one run's bag held the plant's topics only
+from t = 2.88 s); a recorder that does not hear the plant within STARTUP_TIMEOUT_S fails the
+run (one line naming what it lacked) before anything is run. Planner and controller, stepping on
+timers of that clock, stay idle until it starts; so the run is controlled and recorded from its
+first control periods, and ``realtime.first_answer_s`` of metrics.json says when. Composed (one
+process, one DDS participant) needs no signal: the recorder's readers match the plant's writers
+of the same participant as they are created.
 
 End: the plant exits 0 after reporting "finished" (exit_on_finish) once its subscribers have
 acknowledged every message; in lockstep the runner then waits until the recorder reports the last
@@ -138,11 +144,11 @@ PUBLISHES: Final[Mapping[str, tuple[Topic, ...]]] = {
 # What the plant re-publishes before its first step (lockstep: until the first command; real
 # time: while its clock is held at 0): all of its topics but plant/thrusters, which comes with
 # the first command.
-PLANT_STEP_0: Final = frozenset({CLOCK, ODOMETRY, JOINT_STATES, EE_POSE, DISTURBANCE})
+PLANT_STEP_0: Final = (CLOCK, ODOMETRY, JOINT_STATES, EE_POSE, DISTURBANCE)
 # What reaches the recorder before the first step (lockstep, controller paused): the plant's
 # step 0 and the planner's answer to it. A message received proves that its publisher sends to
 # the recorder; a matched subscription alone does not (DDS matches each end on its own).
-BEFORE_FIRST_STEP: Final = PLANT_STEP_0 | frozenset(PUBLISHES["planner"])
+BEFORE_FIRST_STEP: Final = (*PLANT_STEP_0, *PUBLISHES["planner"])
 
 STARTUP_TIMEOUT_S: Final = 60.0  # each start-up stage [s of wall time]
 # Lockstep, after the plant's exit: how long to wait for the recorder to report the last step of
