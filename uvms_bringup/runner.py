@@ -518,20 +518,25 @@ class _Run:
         # Lockstep: hold the controller while the plant starts, so that no step is taken before
         # the recorder hears the plant and the planner's answer to step 0. Real time: the plant
         # holds its clock at 0 (start_when_heard, start_on_signal) until START_SIGNAL, sent once
-        # the recorder hears its step 0 (the planner answers only once the clock runs).
+        # the recorder hears its step 0 (the planner answers only once the clock runs) and
+        # planner and controller have matched its publishers.
         pause = spec.mode == "lockstep"
         if pause:
             self.processes["controller"].send(signal.SIGSTOP)
         plant = self.start("plant")
         received = self.recorded(BEFORE_FIRST_STEP if pause else PLANT_STEP_0)
-        heard = "the plant and the planner" if pause else "the plant (its clock held at 0)"
+        heard = (
+            "the recorder hears the plant and the planner"
+            if pause
+            else "the recorder, planner and controller hear the plant (its clock held at 0)"
+        )
         self.wait_until(
             lambda: self._plant_unheard(received) is None,
-            f"waiting for the recorder to hear {heard}",
+            f"waiting until {heard}",
             STARTUP_TIMEOUT_S,
             lacking=lambda: self._plant_unheard(received),
         )
-        self.note(f"the recorder hears {heard}")
+        self.note(heard)
         if pause:
             self.processes["controller"].send(signal.SIGCONT)
             self.note("controller continued (SIGCONT)")
@@ -544,9 +549,17 @@ class _Run:
     def _plant_unheard(self, received: Sequence[Topic]) -> str | None:
         """What the recorder has not reported yet of the plant (every recorded plant topic
         matched, ``received`` received, plant/thrusters matched on the plant's side too: it is
-        first sent with the first command); None: nothing."""
+        first sent with the first command), and in real time what planner and controller have
+        not (``input_publishers``: each input subscription matched; in lockstep the planner's
+        answer proves its state, and the controller is paused); None: nothing."""
         monitor = self.monitor
         assert monitor is not None
+        deaf = [
+            role
+            for role in ("planner", "controller")
+            if self.spec.mode == "realtime"
+            and not _reported_at_least(monitor, NODE_NAMES[role], diag.INPUT_PUBLISHERS, 1)
+        ]
         unmatched = monitor.recorder_lacks("matched", self.recorded(PUBLISHES["plant"]))
         unreceived = monitor.recorder_lacks("received", received)
         missing = [
@@ -557,6 +570,8 @@ class _Run:
         readers = _reported_at_least(monitor, NODE_NAMES["plant"], diag.THRUSTER_READERS, 1)
         if self.recorded((THRUSTERS,)) and not readers:
             missing.append(f"the plant reports no reader of {THRUSTERS.name}")
+        if deaf:
+            missing.append(f"the {' and the '.join(deaf)} report an input without a publisher")
         return "; ".join(missing) or None
 
     def _run_composed(self) -> None:

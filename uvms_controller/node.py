@@ -78,6 +78,7 @@ from msg_defs.convert import (
     vehicle_from_odometry,
 )
 from msg_defs.topics import (
+    CLOCK,
     CONTROLLER_INTERNALS,
     DIAGNOSTICS,
     EE_REFERENCE,
@@ -101,7 +102,7 @@ from uvms_model.reference import ControlReference
 from uvms_model.state import UvmsState
 from uvms_ros import diagnostics as diag
 from uvms_ros.answers import AnswerCache, Verdict, ahead_reason
-from uvms_ros.endpoints import publisher, subscription
+from uvms_ros.endpoints import fewest_publishers, publisher, subscription
 from uvms_ros.inputs import LatestInput
 from uvms_ros.matching import StampMatcher, stamp_key
 from uvms_ros.parameters import ParameterError, declare_node_parameters, load_scenario_parameter
@@ -577,6 +578,15 @@ class ControllerNode(Node):
         }
         if self._realtime:
             values.update(self._loop.summary())
+            inputs = (
+                CLOCK,
+                ODOMETRY,
+                JOINT_STATES,
+                VEHICLE_REFERENCE,
+                JOINT_REFERENCE,
+                EE_REFERENCE,
+            )
+            values[diag.INPUT_PUBLISHERS] = fewest_publishers(self, inputs)
             values.update(self._latency.summary("sense_to_command"))
             values.update(self._compute.summary("compute"))
         else:

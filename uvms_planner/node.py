@@ -59,6 +59,7 @@ from msg_defs.convert import (
     vehicle_from_odometry,
 )
 from msg_defs.topics import (
+    CLOCK,
     DIAGNOSTICS,
     EE_REFERENCE,
     JOINT_REFERENCE,
@@ -71,7 +72,7 @@ from uvms_model.prediction import align_joints, extrapolate
 from uvms_model.state import UvmsState
 from uvms_ros import diagnostics as diag
 from uvms_ros.answers import AnswerCache, Verdict, ahead_reason
-from uvms_ros.endpoints import publisher, subscription
+from uvms_ros.endpoints import fewest_publishers, publisher, subscription
 from uvms_ros.inputs import LatestInput
 from uvms_ros.matching import StampMatcher, stamp_key
 from uvms_ros.parameters import ParameterError, declare_node_parameters, load_scenario_parameter
@@ -371,6 +372,9 @@ class PlannerNode(Node):
         }
         if self._realtime:
             values.update(self._loop.summary())
+            values[diag.INPUT_PUBLISHERS] = fewest_publishers(
+                self, (CLOCK, ODOMETRY, JOINT_STATES)
+            )
         else:
             values["repeated_states"] = self._answers.repeated
             values[diag.DROPPED_OLD] = self._answers.old

@@ -64,6 +64,10 @@ COMMAND_READERS: Final = "command_readers"
 # plant: the readers matched by its plant/thrusters publisher (the writer's side; its only topic
 # that no message proves before the first step, so the runner waits for the recorder there too)
 THRUSTER_READERS: Final = "thruster_readers"
+# planner and controller: the fewest publishers matched by any of their input subscriptions
+# (/clock, the state, the controller's references; the reader's side, uvms_ros.endpoints.
+# fewest_publishers): the runner waits for 1 before it starts a real-time plant's clock
+INPUT_PUBLISHERS: Final = "input_publishers"
 
 
 def diagnostic_array(

@@ -9,7 +9,7 @@ single-threaded executor, that is, several times per control step.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
@@ -51,6 +51,15 @@ def subscription(
         qos,
         event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False),
     )
+
+
+def fewest_publishers(node: Node, topics: Iterable[Topic]) -> int:
+    """The fewest publishers matched by ``node``'s subscriptions of ``topics`` (/clock included:
+    rclpy's time source subscribes through the node), 0 without any: the reader's side of the
+    match, which DDS makes apart from the writer's."""
+    names = {node.resolve_topic_name(topic.name) for topic in topics}
+    counts = [sub.get_publisher_count() for sub in node.subscriptions if sub.topic_name in names]
+    return min(counts, default=0)
 
 
 def flood_proof_qos(topic: Topic) -> QoSProfile:

@@ -1,8 +1,9 @@
 """The real-time start-up of `uvms run` with processes (uvms_bringup.runner; issue 9).
 
 The plant holds its clock at 0 until the runner's START_SIGNAL, which the runner sends once the
-recorder reports it heard every recorded plant topic; a recorder that never does fails the run in
-one line naming what it lacked, and the clock is never released. Unit level: no node is started;
+recorder reports it heard every recorded plant topic and planner and controller report every
+input matched; a graph that never does fails the run in one line naming what it lacked, and the
+clock is never released. Unit level: no node is started;
 the runner's monitor and node processes are stand-ins.
 """
 
@@ -71,8 +72,9 @@ class FakeProcess:
 
 
 class FakeMonitor:
-    """The runner's GraphMonitor, without ROS: the recorder hears the planner and the controller,
-    and the plant only once ``hears_plant`` is set."""
+    """The runner's GraphMonitor, without ROS: the recorder hears the planner and the controller;
+    the plant is heard (by the recorder, and on the inputs of planner and controller) only once
+    ``hears_plant`` is set."""
 
     sim_time = 0.0
     finished_wall = None
@@ -91,8 +93,10 @@ class FakeMonitor:
                 values[f"received {_absolute(topic)}"] = "1"
         elif name == NODE_NAMES["controller"]:
             values[diag.COMMAND_READERS] = "1"
-        elif name == NODE_NAMES["plant"] and self.hears_plant:
+        if name == NODE_NAMES["plant"] and self.hears_plant:
             values[diag.THRUSTER_READERS] = "1"
+        if name in (NODE_NAMES["planner"], NODE_NAMES["controller"]) and self.hears_plant:
+            values[diag.INPUT_PUBLISHERS] = "1"
         return (0.0, 0, "", values)
 
     recorder_reports = runner.GraphMonitor.recorder_reports
@@ -137,9 +141,10 @@ def test_a_recorder_that_never_hears_the_plant_fails_the_run_in_one_line_its_clo
     assert outcome.error is not None and "\n" not in outcome.error, outcome.error
     step_0 = "/clock, /odometry, /joint_states, /plant/ee_pose, /plant/disturbance"
     assert outcome.error.endswith(
-        "waiting for the recorder to hear the plant (its clock held at 0): not matched "
-        f"{step_0}, /plant/thrusters; nothing received on {step_0}; the plant reports no "
-        "reader of plant/thrusters"
+        "waiting until the recorder, planner and controller hear the plant (its clock held at "
+        f"0): not matched {step_0}, /plant/thrusters; nothing received on {step_0}; the plant "
+        "reports no reader of plant/thrusters; the planner and the controller report an input "
+        "without a publisher"
     )
     assert START_SIGNAL not in started["plant"].signals  # never released: nothing ran
 
