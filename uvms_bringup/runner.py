@@ -43,10 +43,12 @@ uvms_plant.node: the controller's command publishers matched with its subscripti
 /clock, odometry and joint_states publishers with every subscription the graph lists, the
 planner's, controller's, recorder's and monitor's once discovered) and until the runner sends it
 START_SIGNAL (SIGUSR1, ``start_on_signal``), once the recorder reports every recorded plant
-topic matched, the held step 0 received and the plant ``thruster_readers`` (the plant's own check
-sees its writers matched, not the recorder's readers: one run's bag held the plant's topics only
-from t = 2.88 s); a recorder that does not hear the plant within STARTUP_TIMEOUT_S fails the
-run (one line naming what it lacked) before anything is run. Planner and controller, stepping on
+topic matched, the held step 0 received and the plant ``thruster_readers``, and planner and
+controller report ``input_publishers`` (their /clock, state and reference subscriptions each
+matched): the plant's own check sees its writers matched, not the readers (one run's bag held
+the plant's topics only from t = 2.88 s; in another the planner heard the plant 1.07 s into
+its clock). A graph that does not hear the plant within STARTUP_TIMEOUT_S fails the run (one
+line naming what it lacked) before anything is run. Planner and controller, stepping on
 timers of that clock, stay idle until it starts; so the run is controlled and recorded from its
 first control periods, and ``realtime.first_answer_s`` of metrics.json says when. Composed (one
 process, one DDS participant) needs no signal: the recorder's readers match the plant's writers

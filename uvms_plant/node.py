@@ -56,8 +56,9 @@ on. After ``startup_timeout_s`` without the graph it starts anyway (a WARN names
 uvms run) it also waits, without a timeout of its own, for START_SIGNAL (SIGUSR1,
 uvms_ros.process): the graph's check sees the plant's writers matched, not the recorder's
 readers (DDS matches the two ends separately; one run's recorder heard the plant 2.9 s into its
-clock), so the runner sends it once the recorder reports it heard every plant topic
-(uvms_bringup.runner), and fails the run if that does not come. The wall time of the
+clock), so the runner sends it once the recorder reports it heard every plant topic and planner
+and controller their inputs matched (uvms_bringup.runner), and fails the run if that does not
+come. The wall time of the
 "finished" line counts from the clock's start.
 
 In both modes a state that diverges (not finite, or beyond the ``max_*`` bounds:

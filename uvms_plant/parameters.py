@@ -47,9 +47,9 @@ PARAMETERS: Final = {
     "start_on_signal": flag(
         "realtime, with start_when_heard: hold the clock at 0 also until START_SIGNAL "
         "(SIGUSR1), which uvms run sends once the recorder has heard the plant on every "
-        "recorded topic (DDS matches the two ends separately: the plant's writers matched do "
-        "not mean the recorder's readers are); no start-up timeout then, the runner's fails "
-        "the run",
+        "recorded topic and planner and controller report their inputs matched (DDS matches "
+        "the two ends separately: the plant's writers matched do not mean the readers are); "
+        "the runner's start-up timeout fails the run without it",
         read_only=True,
     ),
     "republish_period_s": positive(
