@@ -102,7 +102,7 @@ from uvms_model.reference import ControlReference
 from uvms_model.state import UvmsState
 from uvms_ros import diagnostics as diag
 from uvms_ros.answers import AnswerCache, Verdict, ahead_reason
-from uvms_ros.endpoints import fewest_publishers, publisher, subscription
+from uvms_ros.endpoints import fewest_publishers, publisher, report_once_matched, subscription
 from uvms_ros.inputs import LatestInput
 from uvms_ros.matching import StampMatcher, stamp_key
 from uvms_ros.parameters import ParameterError, declare_node_parameters, load_scenario_parameter
@@ -352,8 +352,11 @@ class ControllerNode(Node):
         self._compute = RollingStats()  # step start -> command published [s]
         subscription(self, ODOMETRY, self._realtime_odometry, latest=True)
         subscription(self, JOINT_STATES, self._realtime_joints, latest=True)
-        for slot, topic in enumerate((VEHICLE_REFERENCE, JOINT_REFERENCE, EE_REFERENCE)):
+        references = (VEHICLE_REFERENCE, JOINT_REFERENCE, EE_REFERENCE)
+        for slot, topic in enumerate(references):
             subscription(self, topic, self._realtime_reference(slot), latest=True)
+        self._inputs = (CLOCK, ODOMETRY, JOINT_STATES, *references)  # input_publishers
+        report_once_matched(self, self._inputs, self._health.report)
         # The timer steps (step_trigger: timer) or, with an input trigger, watches for staleness
         # so that the failsafe goes out even when the trigger input stops.
         self.create_timer(self._period_s, self._realtime_timer)
@@ -578,15 +581,7 @@ class ControllerNode(Node):
         }
         if self._realtime:
             values.update(self._loop.summary())
-            inputs = (
-                CLOCK,
-                ODOMETRY,
-                JOINT_STATES,
-                VEHICLE_REFERENCE,
-                JOINT_REFERENCE,
-                EE_REFERENCE,
-            )
-            values[diag.INPUT_PUBLISHERS] = fewest_publishers(self, inputs)
+            values[diag.INPUT_PUBLISHERS] = fewest_publishers(self, self._inputs)
             values.update(self._latency.summary("sense_to_command"))
             values.update(self._compute.summary("compute"))
         else:

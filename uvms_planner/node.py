@@ -72,7 +72,7 @@ from uvms_model.prediction import align_joints, extrapolate
 from uvms_model.state import UvmsState
 from uvms_ros import diagnostics as diag
 from uvms_ros.answers import AnswerCache, Verdict, ahead_reason
-from uvms_ros.endpoints import fewest_publishers, publisher, subscription
+from uvms_ros.endpoints import fewest_publishers, publisher, report_once_matched, subscription
 from uvms_ros.inputs import LatestInput
 from uvms_ros.matching import StampMatcher, stamp_key
 from uvms_ros.parameters import ParameterError, declare_node_parameters, load_scenario_parameter
@@ -239,6 +239,8 @@ class PlannerNode(Node):
         )
         subscription(self, ODOMETRY, self._realtime_odometry, latest=True)
         subscription(self, JOINT_STATES, self._realtime_joints, latest=True)
+        self._inputs = (CLOCK, ODOMETRY, JOINT_STATES)  # input_publishers on /diagnostics
+        report_once_matched(self, self._inputs, self._health.report)
         self.create_timer(self._period_s, self._realtime_timer)
         for refusal in apply_scheduling(p["realtime_priority"], cpu_list(p["cpu_affinity"])):
             self.get_logger().warning(refusal)
@@ -372,9 +374,7 @@ class PlannerNode(Node):
         }
         if self._realtime:
             values.update(self._loop.summary())
-            values[diag.INPUT_PUBLISHERS] = fewest_publishers(
-                self, (CLOCK, ODOMETRY, JOINT_STATES)
-            )
+            values[diag.INPUT_PUBLISHERS] = fewest_publishers(self, self._inputs)
         else:
             values["repeated_states"] = self._answers.repeated
             values[diag.DROPPED_OLD] = self._answers.old

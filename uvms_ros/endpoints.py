@@ -9,9 +9,10 @@ single-threaded executor, that is, several times per control step.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
-from typing import Any
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any, Final
 
+from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.publisher import Publisher
@@ -19,6 +20,8 @@ from rclpy.qos import HistoryPolicy, QoSProfile
 from rclpy.subscription import Subscription
 
 from msg_defs.topics import Topic
+
+MATCH_WATCH_PERIOD_S: Final = 0.05  # report_once_matched's check [s of wall time]
 
 
 def publisher(node: Node, topic: Topic) -> Publisher:
@@ -60,6 +63,21 @@ def fewest_publishers(node: Node, topics: Iterable[Topic]) -> int:
     names = {node.resolve_topic_name(topic.name) for topic in topics}
     counts = [sub.get_publisher_count() for sub in node.subscriptions if sub.topic_name in names]
     return min(counts, default=0)
+
+
+def report_once_matched(node: Node, topics: Sequence[Topic], report: Callable[[], None]) -> None:
+    """Call ``report`` once each of ``node``'s subscriptions of ``topics`` has matched a
+    publisher (:func:`fewest_publishers` >= 1), checked every MATCH_WATCH_PERIOD_S of wall time
+    until then: a runner waiting for it need not wait for the next periodic report."""
+    timer: Any = None
+
+    def check() -> None:
+        if fewest_publishers(node, topics) >= 1:
+            timer.cancel()
+            report()
+
+    steady = Clock(clock_type=ClockType.STEADY_TIME)
+    timer = node.create_timer(MATCH_WATCH_PERIOD_S, check, clock=steady)
 
 
 def flood_proof_qos(topic: Topic) -> QoSProfile:

@@ -10,12 +10,15 @@ import signal
 from typing import Any
 
 import numpy as np
+from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from msg_defs.topics import CLOCK, JOINT_STATES, ODOMETRY
 from uvms_controller.node import ControllerNode
 from uvms_planner.node import PlannerNode
 from uvms_plant.node import ABORTED_EXIT_CODE, PlantNode
 from uvms_ros import diagnostics as diag
+from uvms_ros.endpoints import publisher
 from uvms_ros.matching import stamp_key
 from uvms_ros.process import START_SIGNAL
 
@@ -103,6 +106,27 @@ def test_a_plant_started_on_signal_holds_its_clock_past_its_startup_timeout_unti
         return f"clock started on {START_SIGNAL.name} after" in message and "no command" in message
 
     assert listener.has_status("uvms_plant", warned)
+
+
+def test_a_realtime_planner_reports_its_inputs_matched_at_once(ros: Any) -> None:
+    """input_publishers (the reader's side, which uvms run waits for before it releases the
+    plant's clock): 0 while no state is published, reported as 1 as soon as it is, not at the
+    next periodic report."""
+    listener = ros.listen("odometry")
+    overrides = [*REALTIME, Parameter("use_sim_time", value=True)]
+    slow = Parameter("diagnostics_period_s", value=600.0)  # no periodic report within the test
+    planner = ros.add(PlannerNode(context=ros.context, parameter_overrides=[*overrides, slow]))
+
+    def inputs_matched() -> str | None:
+        status = listener.last_status("uvms_planner")
+        values = {kv.key: kv.value for kv in status.values} if status is not None else {}
+        return values.get(diag.INPUT_PUBLISHERS)
+
+    ros.spin_until(lambda: planner._values()[diag.INPUT_PUBLISHERS] == 0, 5.0, "0 matched")
+    source = ros.add(Node("test_state_source", context=ros.context))
+    for topic in (CLOCK, ODOMETRY, JOINT_STATES):
+        publisher(source, topic)
+    ros.spin_until(lambda: inputs_matched() == "1", 20.0, "input_publishers 1")
 
 
 def test_an_error_inside_a_tick_aborts_the_run_naming_it(ros: Any) -> None:
