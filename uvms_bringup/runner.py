@@ -358,13 +358,18 @@ class _Run:
         lacking: Callable[[], str | None] | None = None,
     ) -> None:
         """Wait (polling) until ``condition``; RunError on timeout (then ``lacking()`` says what
-        was still missing, if given), a dead node (of ``roles``, default all) or Ctrl-C."""
+        was still missing, if given: runner.log has each change of it), a dead node (of
+        ``roles``, default all) or Ctrl-C."""
         deadline = time.monotonic() + timeout_s
+        noted = None
         while not condition():
             self.check_interrupt()
             self.check_alive(roles)
+            detail = lacking() if lacking is not None else None
+            if detail is not None and detail != noted:
+                noted = detail
+                self.note(f"{what}: {detail}")
             if time.monotonic() > deadline:
-                detail = lacking() if lacking is not None else None
                 raise RunError(
                     f"{self.spec.case}: timed out after {timeout_s:.0f} s {what}"
                     + (f": {detail}" if detail else "")
@@ -573,7 +578,8 @@ class _Run:
         if self.recorded((THRUSTERS,)) and not readers:
             missing.append(f"the plant reports no reader of {THRUSTERS.name}")
         if deaf:
-            missing.append(f"the {' and the '.join(deaf)} report an input without a publisher")
+            verb = "report" if len(deaf) > 1 else "reports"
+            missing.append(f"the {' and the '.join(deaf)} {verb} an input without a publisher")
         return "; ".join(missing) or None
 
     def _run_composed(self) -> None:
