@@ -131,9 +131,8 @@ def test_the_loop_closes_on_inputs_with_stamps_of_their_own(ros: Any) -> None:
     assert all(np.isfinite(tau).all() and np.any(tau != 0) for tau in commands(listener)[-10:])
     references = list(listener.by_stamp("planner/ee_reference"))
     assert len(references) >= 5 and references == sorted(references)
-    ros.spin_until(
-        lambda: "sense_to_command_p99_s" in values(listener, "uvms_controller"), 5.0, "latency"
-    )
+    latency = {"sense_to_command_p99_s", "step_period_p50_s"}  # a report after two steps
+    ros.spin_until(lambda: latency <= values(listener, "uvms_controller").keys(), 5.0, "latency")
     report = values(listener, "uvms_controller")
     assert 0.015 < float(report["odometry_age_p50_s"]) < 1.0  # 20 ms delay + the wait
     assert 0.0 < float(report["joint_states_age_p50_s"]) < 1.0
