@@ -64,7 +64,7 @@ def test_a_realtime_clock_starts_only_once_the_recorder_hears_the_plant(tmp_path
     plant_log = run_dir / "logs" / "plant.log"
     run = graph_tools.start_run(
         "--scenario", str(scenario), "--case", "proposed_c1", "--out", str(out),
-        "--mode", "realtime",
+        "--mode", "realtime", "--min-answered", "0", "--max-failsafe", "10",  # not the control
     )  # fmt: skip
     recorder = None
     try:
