@@ -5,16 +5,22 @@ a loop of planner and controller on that clock is controlled from its first cont
 
 from __future__ import annotations
 
+import os
+import signal
 from typing import Any
 
 import numpy as np
+from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from msg_defs.topics import CLOCK, JOINT_STATES, ODOMETRY
 from uvms_controller.node import ControllerNode
 from uvms_planner.node import PlannerNode
 from uvms_plant.node import ABORTED_EXIT_CODE, PlantNode
 from uvms_ros import diagnostics as diag
+from uvms_ros.endpoints import publisher
 from uvms_ros.matching import stamp_key
+from uvms_ros.process import START_SIGNAL
 
 REALTIME = [Parameter("mode", value="realtime"), Parameter("realtime_priority", value=0)]
 
@@ -67,6 +73,60 @@ def test_a_realtime_run_nobody_hears_holds_its_clock_at_0_then_finishes_with_exi
         return "clock started after" in status.message and "no command publisher" in status.message
 
     assert listener.has_status("uvms_plant", warned)
+
+
+def test_a_plant_started_on_signal_holds_its_clock_past_its_startup_timeout_until_the_signal(
+    ros: Any,
+) -> None:
+    """start_on_signal (uvms run's, the recorder heard the plant): the start-up timeout without
+    the graph does not start the clock, START_SIGNAL does (with the timeout's warning)."""
+    listener = ros.listen("odometry")
+    previous = signal.getsignal(START_SIGNAL)
+    try:
+        plant = _plant(
+            ros,
+            0.1,
+            Parameter("start_when_heard", value=True),
+            Parameter("start_on_signal", value=True),
+            Parameter("startup_timeout_s", value=0.2),
+        )
+        # 50 held control periods of step 0: at least 0.5 s of wall time, past the timeout
+        ros.spin_until(lambda: len(listener.messages["odometry"]) >= 50, 20.0, "50 states")
+        assert plant._realtime.held
+        assert {stamp_key(msg.header.stamp) for msg in listener.messages["odometry"]} == {0}
+        os.kill(os.getpid(), START_SIGNAL)
+        ros.spin_until(plant.done.done, 20.0, "the run to end")
+    finally:
+        signal.signal(START_SIGNAL, previous)
+    assert plant.done.result() == 0
+    ros.spin_until(lambda: 100_000_000 in listener.by_stamp("odometry"), 5.0, "the last state")
+
+    def warned(status: Any) -> bool:
+        message = status.message
+        return f"clock started on {START_SIGNAL.name} after" in message and "no command" in message
+
+    assert listener.has_status("uvms_plant", warned)
+
+
+def test_a_realtime_planner_reports_its_inputs_matched_at_once(ros: Any) -> None:
+    """input_publishers (the reader's side, which uvms run waits for before it releases the
+    plant's clock): 0 while no state is published, reported as 1 as soon as it is, not at the
+    next periodic report."""
+    listener = ros.listen("odometry")
+    overrides = [*REALTIME, Parameter("use_sim_time", value=True)]
+    slow = Parameter("diagnostics_period_s", value=600.0)  # no periodic report within the test
+    planner = ros.add(PlannerNode(context=ros.context, parameter_overrides=[*overrides, slow]))
+
+    def inputs_matched() -> str | None:
+        status = listener.last_status("uvms_planner")
+        values = {kv.key: kv.value for kv in status.values} if status is not None else {}
+        return values.get(diag.INPUT_PUBLISHERS)
+
+    ros.spin_until(lambda: planner._values()[diag.INPUT_PUBLISHERS] == 0, 5.0, "0 matched")
+    source = ros.add(Node("test_state_source", context=ros.context))
+    for topic in (CLOCK, ODOMETRY, JOINT_STATES):
+        publisher(source, topic)
+    ros.spin_until(lambda: inputs_matched() == "1", 20.0, "input_publishers 1")
 
 
 def test_an_error_inside_a_tick_aborts_the_run_naming_it(ros: Any) -> None:
