@@ -219,10 +219,14 @@ def test_pwm_in_enu_from_wherever_the_vehicle_is_tracks_as_the_ned_wrench_loop(t
     scenario = load_scenario(scenario_path("paper_arc"))
     point_a = np.array(scenario.trajectory["start_m"])
     t_ref, p_d, R_d = _ee_references(by_topic)
-    _, p_true = _series(
+    t_true, p_true = _series(
         by_topic, "plant/ee_pose", lambda m: [getattr(m.pose.position, k) for k in "xyz"]
     )
-    np.testing.assert_allclose(p_d[0], p_true[0], atol=0.01)
+    # the true EE when the path starts (the recorder may hear the double's first poses late:
+    # the first one recorded was 3.8 cm away, once in a full suite)
+    at_start = int(np.argmin(np.abs(t_true - t_ref[0])))
+    assert abs(t_true[at_start] - t_ref[0]) < 0.25, "no true EE pose recorded at the path's start"
+    np.testing.assert_allclose(p_d[0], p_true[at_start], atol=0.01)
     assert np.linalg.norm(p_d[0] - point_a) > 2.0
     # ... and is the arc moved there and turned by the vehicle's 60°, at the planner's times.
     arc = trajectory_from_config(dict(scenario.trajectory), R_d[0])
