@@ -26,6 +26,12 @@ The classification for a real vehicle: a bridge publishes BRIDGE_PUBLISHES (``od
 ``controller/joint_effort``); the SIM_ONLY topics (``/clock`` and ``plant/*``) exist only in
 simulation, and nothing that must run against a real vehicle may depend on them.
 
+OPTIONAL (the ground truth ``plant/ee_pose`` and ``plant/disturbance``, the planner's and the
+controller's internals) is what the control loop does not read: a node publishes it every
+``every`` control steps (the plant's ``ground_truth_every``, the planner's and the controller's
+``internals_every``; :func:`published_at`), 1 (every step, the default: the article's runs) or
+more for a lighter step (campaigns), 0 not at all (no publisher).
+
 HARDWARE_COMMANDS (``controller/thrusters``, ``controller/joint_effort_array``) are optional
 outputs of the controller for hardware drivers, std_msgs/Float64MultiArray (no header, no stamp):
 they are not in TOPICS, the registry that the recorder and the analysis read (the recorder logs a
@@ -348,6 +354,23 @@ BRIDGE_TOPICS: Final = BRIDGE_PUBLISHES | BRIDGE_SUBSCRIBES
 """The whole interface between the graph and a vehicle, simulated or real."""
 SIM_ONLY: Final = frozenset({CLOCK.name, EE_POSE.name, DISTURBANCE.name, THRUSTERS.name})
 """Topics that exist only in simulation (a real vehicle has no ground truth and no sim time)."""
+GROUND_TRUTH: Final = (EE_POSE, DISTURBANCE)
+"""The plant's ground truth (its ``ground_truth_every``)."""
+INTERNALS: Final = (PLANNER_INTERNALS, CONTROLLER_INTERNALS)
+"""The planner's and the controller's internals (their ``internals_every``)."""
+OPTIONAL: Final = frozenset(topic.name for topic in (*GROUND_TRUTH, *INTERNALS))
+"""The topics no node of the control loop reads (module docstring)."""
+
+
+def published_at(k: int, every: int) -> bool:
+    """Whether an OPTIONAL topic published every ``every`` control steps (0: never) has a message
+    at step k (k = t_k / control period, from 0): k = 0, every, 2 every, ..."""
+    return every > 0 and k % every == 0
+
+
+def last_published_step(steps: int, every: int) -> int | None:
+    """The last of steps 0 .. ``steps`` at which such a topic is published (None: never)."""
+    return None if every <= 0 else steps - steps % every
 
 
 def type_name(topic: Topic) -> str:

@@ -6,9 +6,10 @@ puts on every message of a step (ARCHITECTURE.md 4):
 * state: ``odometry`` + ``joint_states`` -> quat, ζ = [ν; q̇], q (as measured: with sensor
   noise, the graph's only state on the wire);
 * EE pose: ``plant/ee_pose`` (ground truth) where the bag has it; otherwise (a real vehicle
-  bridge has no ``plant/*`` topics, and the plant publishes no ground truth with the repeated
-  initial state) forward kinematics of the recorded state with uvms_model.kinematics, on the
-  description of the scenario stored in the bag (its tool rotation included, MATH.md 7.2);
+  bridge has no ``plant/*`` topics, a lighter step publishes it every N steps or never:
+  msg_defs.topics.OPTIONAL) forward kinematics of the recorded state with uvms_model.kinematics,
+  on the description of the scenario stored in the bag (its tool rotation included, MATH.md
+  7.2); the same pose without sensor noise, and a warning when the scenario's noise reaches it;
 * desired EE pose: ``planner/ee_reference``; τ: ``controller/wrench`` and
   ``controller/joint_effort``;
 * thruster forces u (K, m) [N] from ``plant/thrusters`` (the electrical energy), and their
@@ -50,6 +51,7 @@ from msg_defs.topics import (
     WRENCH_COMMAND,
 )
 from uvms_model.description import UvmsDescription, load_description
+from uvms_model.disturbances import SensorNoise
 from uvms_model.kinematics import Kinematics
 
 from .bag import (
@@ -211,6 +213,13 @@ def _read_run(
     recorded_poses = stamped[EE_POSE.name]
     from_kinematics = sum(1 for s in steps if s not in recorded_poses)
     kinematics = Kinematics(description) if from_kinematics else None
+    noise = scenario.noise_model() if scenario is not None else None
+    if from_kinematics and noise is not None and _noisy_pose(noise):
+        warnings.append(
+            f"no {EE_POSE.name} at {from_kinematics} of {len(steps)} steps (a lighter step: the "
+            "plant's ground_truth_every): their EE pose is that of the measured state, which "
+            "carries the scenario's sensor noise, not the true one"
+        )
     poses = []
     for s, state in zip(steps, states, strict=True):
         if s in recorded_poses:
@@ -282,6 +291,11 @@ class _PoseStamped:
 
     header: Any
     pose: Any
+
+
+def _noisy_pose(noise: SensorNoise) -> bool:
+    """Whether the sensor noise reaches the EE pose computed from the measured state."""
+    return max(noise.position_m, noise.attitude_rad, noise.joint_position_rad) > 0.0
 
 
 def _ee_pose_source(from_kinematics: int, steps: int) -> str:

@@ -98,6 +98,24 @@ def build_parser() -> argparse.ArgumentParser:
         "one process each (the reference and the default)",
     )
     run.add_argument(
+        "--ground-truth-every",
+        type=int,
+        default=1,
+        metavar="N",
+        help="a lighter step (campaigns): the plant publishes its ground truth (plant/ee_pose, "
+        "plant/disturbance) every N control steps, 0 never (default 1: every step, the "
+        "article's runs); the metrics then take the EE pose of the other steps from the "
+        "recorded state (the same without sensor noise); lockstep only",
+    )
+    run.add_argument(
+        "--internals-every",
+        type=int,
+        default=1,
+        metavar="N",
+        help="a lighter step: planner/internals and controller/internals every N control steps, "
+        "0 never (default 1); the figures of the fuzzy gains and sliding variables need them",
+    )
+    run.add_argument(
         "--network",
         choices=("host", "external"),
         default="host",
@@ -362,6 +380,20 @@ def run_graph(args: argparse.Namespace) -> int:
     if args.seeds is None and given:
         print(f"uvms run: {', '.join(given)} needs --seeds", file=sys.stderr)
         return USAGE_EXIT_CODE
+    lighter = {"ground_truth_every": args.ground_truth_every}
+    lighter["internals_every"] = args.internals_every
+    for name, every in lighter.items():
+        if every < 0:
+            option = f"--{name.replace('_', '-')} {every}"
+            print(f"uvms run: {option}: expected 0 (never) or N >= 1", file=sys.stderr)
+            return USAGE_EXIT_CODE
+    if args.ground_truth_every != 1 and args.mode != "lockstep":
+        print(
+            f"uvms run: --ground-truth-every {args.ground_truth_every}: lockstep only (the "
+            "real-time EE error needs plant/ee_pose at every step)",
+            file=sys.stderr,
+        )
+        return USAGE_EXIT_CODE
     if args.via == "library" and args.mode != "lockstep":
         print("uvms run: --via library runs in lockstep only, not in realtime", file=sys.stderr)
         return USAGE_EXIT_CODE
@@ -394,6 +426,7 @@ def run_graph(args: argparse.Namespace) -> int:
                 realtime_limits=limits,
                 via=args.via or "graph",
                 cluster=args.cluster,
+                **lighter,
             )
         return run_cases(
             args.scenario,
@@ -404,6 +437,7 @@ def run_graph(args: argparse.Namespace) -> int:
             jobs=args.jobs,
             composed=args.composed,
             realtime_limits=limits,
+            **lighter,
         )
     except KeyboardInterrupt:
         print("uvms run: interrupted", file=sys.stderr)

@@ -309,6 +309,8 @@ def run_monte_carlo(
     cluster: str | None = None,
     stream: IO[str] = sys.stderr,
     realtime_limits: RealtimeLimits | None = None,
+    ground_truth_every: int = 1,
+    internals_every: int = 1,
 ) -> int:
     """``uvms run --seeds N``: seeds ``seed_base .. seed_base + N - 1`` of one case; exit code.
 
@@ -317,6 +319,8 @@ def run_monte_carlo(
     ``jobs`` worker processes on 127.0.0.1) or the ``tcp://HOST:PORT`` of a Dask scheduler
     (uvms_bringup.cluster).
     realtime_limits: what each real-time seed must meet (RunSpec.realtime_limits).
+    ground_truth_every, internals_every: a lighter step for the graph (RunSpec's; the library
+    loop publishes nothing).
     """
     if seeds < 1:
         print(f"uvms run: --seeds {seeds}: expected at least 1", file=stream)
@@ -359,6 +363,8 @@ def run_monte_carlo(
             mode=mode,
             timeout_s=timeout_s,
             realtime_limits=realtime_limits or RealtimeLimits(),
+            ground_truth_every=ground_truth_every,
+            internals_every=internals_every,
         )
         for s in chosen
     }

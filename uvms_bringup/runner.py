@@ -104,15 +104,20 @@ from msg_defs.topics import (
     DISTURBANCE,
     EE_POSE,
     EE_REFERENCE,
+    GROUND_TRUTH,
+    INTERNALS,
     JOINT_EFFORT_COMMAND,
     JOINT_REFERENCE,
     JOINT_STATES,
     ODOMETRY,
+    OPTIONAL,
     PLANNER_INTERNALS,
     THRUSTERS,
+    TOPICS,
     VEHICLE_REFERENCE,
     WRENCH_COMMAND,
     Topic,
+    last_published_step,
 )
 from uvms_analysis.bag import BagError
 from uvms_analysis.compare import side_by_side
@@ -198,6 +203,16 @@ class RunSpec:
     """More ``-p`` parameters by role (``{"recorder": {"receive_times": "..."}}``)."""
     realtime_limits: RealtimeLimits = field(default_factory=RealtimeLimits)
     """Real time: the least answered fraction and the most failsafe time of a run that passes."""
+    ground_truth_every: int = 1
+    """The plant's ground truth every N control steps (0: none; msg_defs.topics.OPTIONAL)."""
+    internals_every: int = 1
+    """The planner's and the controller's internals every N control steps (0: none)."""
+
+    def every(self, topic: Topic) -> int:
+        """Every how many control steps ``topic`` is published (1 but for OPTIONAL ones)."""
+        if topic in GROUND_TRUTH:
+            return self.ground_truth_every
+        return self.internals_every if topic in INTERNALS else 1
 
     @property
     def run_dir(self) -> Path:
@@ -238,6 +253,17 @@ def node_overrides(spec: RunSpec) -> dict[str, dict[str, Any]]:
         },
         "plant": {"scenario": scenario, "mode": spec.mode, "exit_on_finish": True},
     }
+    # A lighter step (msg_defs.topics.OPTIONAL): only what differs from the nodes' defaults, and
+    # the recorder does not subscribe to a topic that has no publisher.
+    if spec.ground_truth_every != 1:
+        overrides["plant"]["ground_truth_every"] = spec.ground_truth_every
+    if spec.internals_every != 1:
+        for role in ("planner", "controller"):
+            overrides[role]["internals_every"] = spec.internals_every
+    if any(spec.every(TOPICS[name]) == 0 for name in OPTIONAL):
+        overrides["recorder"]["topics"] = [
+            name for name, topic in TOPICS.items() if spec.every(topic) != 0
+        ]
     for role, extra in spec.extra_parameters.items():
         overrides[role].update(extra)
     return overrides
@@ -615,12 +641,20 @@ class _Run:
             return
         period_ns = round(load_scenario(self.spec.scenario_path).control_period_s * 1e9)
         last_ns = int(steps) * period_ns
-        topics = self.recorded(sum(PUBLISHES.values(), ()))
+        # {topic: the stamp of its last message}: a decimated topic's last step may be earlier.
+        expected = {
+            topic: step * period_ns
+            for topic in self.recorded(sum(PUBLISHES.values(), ()))
+            if (step := last_published_step(int(steps), self.spec.every(topic))) is not None
+        }
         try:
             self.wait_until(
                 lambda: (
                     self.monitor is not None
-                    and self.monitor.recorder_reports("last_stamp", topics, last_ns)
+                    and all(
+                        self.monitor.recorder_reports("last_stamp", (topic,), stamp)
+                        for topic, stamp in expected.items()
+                    )
                 ),
                 f"waiting for the recorder to report the last step (t = {last_ns / 1e9:.3f} s)",
                 LAST_STEP_TIMEOUT_S if self._ending is None else INTERRUPTED_LAST_STEP_TIMEOUT_S,
@@ -815,11 +849,14 @@ def run_cases(
     stream: IO[str] = sys.stderr,
     composed: bool = False,
     realtime_limits: RealtimeLimits | None = None,
+    ground_truth_every: int = 1,
+    internals_every: int = 1,
 ) -> int:
     """``uvms run``: the cases one after the other (``jobs`` at a time); the exit code.
 
     composed: each case's four nodes in one process (RunSpec.composed). realtime_limits: what a
-    real-time run must meet (RunSpec.realtime_limits; None: the defaults).
+    real-time run must meet (RunSpec.realtime_limits; None: the defaults). ground_truth_every,
+    internals_every: a lighter step (RunSpec's).
 
     With more than one case, ``<out>/comparison.json`` puts their metrics side by side.
     """
@@ -830,7 +867,20 @@ def run_cases(
     out = out.resolve()
     limits = realtime_limits or RealtimeLimits()
     specs = [
-        RunSpec(path, name, duration, case, out, mode, timeout_s, composed, {}, limits)
+        RunSpec(
+            path,
+            name,
+            duration,
+            case,
+            out,
+            mode,
+            timeout_s,
+            composed,
+            {},
+            limits,
+            ground_truth_every,
+            internals_every,
+        )
         for case in cases
     ]
     stop = StopRequests()

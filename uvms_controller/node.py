@@ -4,10 +4,12 @@ In: the measured state (``odometry`` + ``joint_states``, from the plant or a rea
 never ``plant/*``) and the planner's three references. Out: τ = controller.update(state,
 reference) as ``controller/wrench`` (τ_v, base_link_fsd) and ``controller/joint_effort`` (τ_q),
 with ``controller/internals`` (sliding variable ``s[i]``, error ``e[i]``, ``saturated[i]`` as 0/1
-and ``valid``). Bad input (NaN, Inf, wrong size, frame or joints; a stamp far ahead) is refused
-through msg_defs (MessageError) or the input checks, counted under its reason and reported on
-/diagnostics; it never reaches the controller. An invalid controller result is published as the
-failsafe (zero τ, ``valid`` 0) and counted. Nothing with NaN is published.
+and ``valid``; every ``internals_every`` control steps, 0 never and no publisher: a lighter step,
+msg_defs.topics.OPTIONAL, and not computed at the other steps). Bad input (NaN, Inf, wrong
+size, frame or joints; a stamp far ahead) is refused through msg_defs (MessageError) or the input
+checks, counted under its reason and reported on /diagnostics; it never reaches the controller.
+An invalid controller result is published as the failsafe (zero τ, ``valid`` 0) and counted.
+Nothing with NaN is published.
 
 ``mode: lockstep`` (simulation, ARCHITECTURE.md 4): the state and the references of one stamp t_k
 are joined by that exact stamp (uvms_ros.matching) and answered stamped t_k; a stamp answered
@@ -89,6 +91,7 @@ from msg_defs.topics import (
     THRUSTER_COMMAND,
     VEHICLE_REFERENCE,
     WRENCH_COMMAND,
+    published_at,
 )
 from uvms_model.dynamics import Dynamics
 from uvms_model.prediction import (
@@ -101,7 +104,7 @@ from uvms_model.reference import ControlReference
 from uvms_model.state import UvmsState
 from uvms_ros import diagnostics as diag
 from uvms_ros.answers import AnswerCache, Verdict, ahead_reason
-from uvms_ros.endpoints import publisher, subscription
+from uvms_ros.endpoints import optional_publisher, publisher, subscription
 from uvms_ros.inputs import LatestInput
 from uvms_ros.matching import StampMatcher, stamp_key
 from uvms_ros.parameters import ParameterError, declare_node_parameters, load_scenario_parameter
@@ -163,7 +166,9 @@ class ControllerNode(Node):
 
         self._wrench_pub = publisher(self, WRENCH_COMMAND)
         self._effort_pub = publisher(self, JOINT_EFFORT_COMMAND)
-        self._internals_pub = publisher(self, CONTROLLER_INTERNALS)
+        self._internals_every: int = p["internals_every"]
+        self._period_ns = round(self._period_s * _NS)
+        self._internals_pub = optional_publisher(self, CONTROLLER_INTERNALS, self._internals_every)
         self._thrusters_pub = publisher(self, THRUSTER_COMMAND) if self._thrusters else None
         self._effort_array_pub = (
             publisher(self, JOINT_EFFORT_ARRAY) if p["joint_effort_array"] else None
@@ -488,14 +493,16 @@ class ControllerNode(Node):
                 diag.Level.WARN, f"invalid controller output at t = {t_ns / _NS}: failsafe τ = 0"
             )
         answer: tuple[Any, ...] = self._publish_tau(output.tau, stamp)
-        try:  # after the commands: the plant waits for those only
-            internals = self._internals(output, stamp)
-        except MessageError as error:
-            self._invalid += 1
-            self._health.event(diag.Level.WARN, f"internals not published: {error}")
-        else:
-            self._internals_pub.publish(internals)
-            answer = (*answer, (self._internals_pub, internals))
+        pub = self._internals_pub
+        if pub is not None and published_at(round(t_ns / self._period_ns), self._internals_every):
+            try:  # after the commands: the plant waits for those only
+                internals = self._internals(output, stamp)
+            except MessageError as error:
+                self._invalid += 1
+                self._health.event(diag.Level.WARN, f"internals not published: {error}")
+            else:
+                pub.publish(internals)
+                answer = (*answer, (pub, internals))
         self._last_t_ns = t_ns
         self._last_command = time.monotonic()
         self._steps += 1
@@ -572,6 +579,7 @@ class ControllerNode(Node):
             diag.COMMAND_READERS: min(
                 pub.get_subscription_count()
                 for pub in (self._wrench_pub, self._effort_pub, self._internals_pub)
+                if pub is not None
             ),
             "controller": self._params["controller"],
         }

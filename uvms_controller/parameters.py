@@ -20,6 +20,7 @@ from uvms_model.config_reader import (
     vector,
 )
 from uvms_model.scenario import Scenario
+from uvms_ros.endpoints import INTERNALS_EVERY
 from uvms_ros.parameters import nested
 from uvms_ros.realtime import FRAME_PARAMETERS, MODES, REALTIME_PARAMETERS
 
@@ -72,6 +73,7 @@ SHELL_PARAMETERS: Final = {
     ),
     **REALTIME_PARAMETERS,
     **FRAME_PARAMETERS,
+    "internals_every": INTERNALS_EVERY,
     "reference_timeout_s": positive(
         "realtime: staleness limit of the planner's references (now - their stamp); older: "
         "failsafe",

@@ -4,9 +4,10 @@ In: ``odometry`` and ``joint_states`` (the measured state; from the plant or a r
 bridge, never ``plant/*``). Out: ``planner/vehicle_reference``, ``planner/joint_reference``,
 ``planner/ee_reference`` (the ControlReference) and ``planner/internals`` (PlannerOutput.internals:
 EE task error, fuzzy memberships and rule activations, α_JL, α_VA, β, secondary-task errors,
-velocity scale). A state that breaks the contract (NaN, Inf, wrong frame, size or joints) or
-whose stamp is far ahead is refused, counted under its reason and reported on /diagnostics;
-nothing is published for it, and no answer with NaN leaves the node.
+velocity scale; every ``internals_every`` control steps, 0 never and no publisher: a lighter
+step, msg_defs.topics.OPTIONAL). A state that breaks the contract (NaN, Inf, wrong frame, size
+or joints) or whose stamp is far ahead is refused, counted under its reason and reported on
+/diagnostics; nothing is published for it, and no answer with NaN leaves the node.
 
 ``mode: lockstep``: the two inputs are paired by their identical stamp and the answer is stamped
 with it. The planner's time is the state's stamp minus the stamp of the first state (0 in a
@@ -66,12 +67,13 @@ from msg_defs.topics import (
     ODOMETRY,
     PLANNER_INTERNALS,
     VEHICLE_REFERENCE,
+    published_at,
 )
 from uvms_model.prediction import align_joints, extrapolate
 from uvms_model.state import UvmsState
 from uvms_ros import diagnostics as diag
 from uvms_ros.answers import AnswerCache, Verdict, ahead_reason
-from uvms_ros.endpoints import publisher, subscription
+from uvms_ros.endpoints import optional_publisher, publisher, subscription
 from uvms_ros.inputs import LatestInput
 from uvms_ros.matching import StampMatcher, stamp_key
 from uvms_ros.parameters import ParameterError, declare_node_parameters, load_scenario_parameter
@@ -118,10 +120,14 @@ class PlannerNode(Node):
         self._stale = False
         self._armed = bool(p["auto_arm"])
 
+        self._internals_every: int = p["internals_every"]
+        self._period_ns = round(self._period_s * _NS)
+        self._internals_pub = optional_publisher(self, PLANNER_INTERNALS, self._internals_every)
+        # The references, then the internals (when published at all): a cached answer is
+        # re-published through these in order.
         self._answer_pubs = tuple(
-            publisher(self, topic)
-            for topic in (VEHICLE_REFERENCE, JOINT_REFERENCE, EE_REFERENCE, PLANNER_INTERNALS)
-        )
+            publisher(self, topic) for topic in (VEHICLE_REFERENCE, JOINT_REFERENCE, EE_REFERENCE)
+        ) + ((self._internals_pub,) if self._internals_pub is not None else ())
         diagnostics_pub = publisher(self, DIAGNOSTICS)
         self._health = diag.Health(
             self.get_name(), diagnostics_pub.publish, self._stamp, self._values
@@ -316,6 +322,10 @@ class PlannerNode(Node):
         for pub, msg in zip(self._answer_pubs, references, strict=False):
             pub.publish(msg)
         answer: tuple = references
+        if self._internals_pub is None or not published_at(
+            round(t_ns / self._period_ns), self._internals_every
+        ):
+            return self._stepped(t_ns, answer)
         internals = plan.internals
         if len(internals) != len(self._internal_names):
             self._internal_names = tuple(internals)
@@ -327,8 +337,12 @@ class PlannerNode(Node):
             self._invalid += 1
             self._health.event(diag.Level.WARN, f"internals not published: {error}")
         else:
-            self._answer_pubs[3].publish(internals_msg)
+            self._internals_pub.publish(internals_msg)
             answer = (*references, internals_msg)
+        return self._stepped(t_ns, answer)
+
+    def _stepped(self, t_ns: int, answer: tuple) -> tuple:
+        """The step at t_ns is done: count it; its messages ``answer``."""
         self._last_t_ns = t_ns
         self._steps += 1
         if self._stale or self._steps == 1:

@@ -13,6 +13,7 @@ from typing import Any, Final
 from uvms_model.config_reader import choice, flag, positive, text
 from uvms_model.paths import config_dir
 from uvms_model.scenario import Scenario
+from uvms_ros.endpoints import INTERNALS_EVERY
 from uvms_ros.realtime import FRAME_PARAMETERS, MODES, REALTIME_PARAMETERS
 
 from .fuzzy import FuzzyNetwork
@@ -44,6 +45,7 @@ SHELL_PARAMETERS: Final = {
     ),
     **REALTIME_PARAMETERS,
     **FRAME_PARAMETERS,
+    "internals_every": INTERNALS_EVERY,
     "diagnostics_period_s": positive(
         "wall-time period of the /diagnostics report", "s", read_only=True
     ),

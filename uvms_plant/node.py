@@ -55,6 +55,10 @@ on. After ``startup_timeout_s`` without the graph it starts anyway (a WARN names
 0 waits forever); ``start_when_heard: false`` starts it at once. The wall time of the
 "finished" line counts from the clock's start.
 
+A lighter step (campaigns, msg_defs.topics.OPTIONAL): ``ground_truth_every`` N > 1 publishes the
+ground truth (``plant/ee_pose``, ``plant/disturbance``) at steps 0, N, 2N, ... only, 0 never (no
+publishers); the default 1, every step, is the article's runs. The control loop never reads it.
+
 In both modes a state that diverges (not finite, or beyond the ``max_*`` bounds:
 uvms_plant.divergence) stops the run before it is published: one line "aborted: diverged: ...",
 ERROR on /diagnostics, exit code 1.
@@ -92,16 +96,16 @@ from msg_defs.convert import (
 from msg_defs.topics import (
     CLOCK,
     DIAGNOSTICS,
-    DISTURBANCE,
-    EE_POSE,
+    GROUND_TRUTH,
     JOINT_EFFORT_COMMAND,
     JOINT_STATES,
     ODOMETRY,
     THRUSTERS,
     WRENCH_COMMAND,
+    published_at,
 )
 from uvms_ros import diagnostics as diag
-from uvms_ros.endpoints import publisher, subscription
+from uvms_ros.endpoints import optional_publisher, publisher, subscription
 from uvms_ros.matching import StampMatcher, stamp_key
 from uvms_ros.parameters import declare_node_parameters, load_scenario_parameter
 from uvms_ros.process import END_SIGNAL, on_end_request
@@ -177,8 +181,12 @@ class PlantNode(Node):
         self._clock_pub = publisher(self, CLOCK)
         self._odometry_pub = publisher(self, ODOMETRY)
         self._joints_pub = publisher(self, JOINT_STATES)
-        self._ee_pub = publisher(self, EE_POSE)
-        self._disturbance_pub = publisher(self, DISTURBANCE)
+        self._truth_every: int = p["ground_truth_every"]
+        self._truth_pubs = tuple(
+            pub
+            for pub in (optional_publisher(self, t, self._truth_every) for t in GROUND_TRUTH)
+            if pub is not None
+        )
         self._thrusters_pub = publisher(self, THRUSTERS)
         self._diagnostics_pub = publisher(self, DIAGNOSTICS)
         self._command_subs = (
@@ -251,16 +259,20 @@ class PlantNode(Node):
         self._state_msgs = (clock, odometry, joints)
         return stamp
 
-    def _publish_ground_truth(self, stamp: Any) -> None:
-        """plant/ee_pose and plant/disturbance of the true state (after the state: in a graph of
-        processes this work overlaps the planner's)."""
+    def _publish_ground_truth(self, stamp: Any, k: int) -> None:
+        """plant/ee_pose and plant/disturbance of the true state at step k, if it is one of the
+        ``ground_truth_every`` (after the state: in a graph of processes this work overlaps the
+        planner's)."""
+        if not published_at(k, self._truth_every):
+            self._truth_msgs = ()
+            return
         true = self._sim.state
         p_ee, R_ee = self._sim.kinematics.ee_pose(true.q_pin)
         ee_pose = ee_pose_to_msg(p_ee, R_ee, stamp)
         disturbance = wrench_to_msg(self._sim.disturbance_wrench(), stamp)
-        self._ee_pub.publish(ee_pose)
-        self._disturbance_pub.publish(disturbance)
         self._truth_msgs = (ee_pose, disturbance)
+        for pub, msg in zip(self._truth_pubs, self._truth_msgs, strict=True):
+            pub.publish(msg)
 
     def _publish_thrust(self, thrust: np.ndarray, t_ns: int) -> None:
         stamp = nanoseconds_to_stamp(t_ns)
@@ -315,16 +327,11 @@ class PlantNode(Node):
                 stamp = self._publish_state(t_ns, self._stepper.tau_q_applied)
                 if action.thrust is not None:
                     self._publish_thrust(action.thrust, t_ns - self._dt_ns)
-                self._publish_ground_truth(stamp)
+                self._publish_ground_truth(stamp, action.k)
             elif isinstance(action, Republish):
-                pubs = (
-                    self._clock_pub,
-                    self._odometry_pub,
-                    self._joints_pub,
-                    self._ee_pub,
-                    self._disturbance_pub,
-                )
-                for pub, msg in zip(pubs, self._state_msgs + self._truth_msgs, strict=True):
+                pubs = (self._clock_pub, self._odometry_pub, self._joints_pub, *self._truth_pubs)
+                msgs = self._state_msgs + self._truth_msgs
+                for pub, msg in zip(pubs[: len(msgs)], msgs, strict=True):
                     pub.publish(msg)
             elif isinstance(action, Started):
                 self.get_logger().info(f"first commands after {action.waited_s:.2f} s")
@@ -421,14 +428,14 @@ class PlantNode(Node):
         instant = rt.instant()
         if instant.held:
             if instant.control:
-                self._publish_ground_truth(self._publish_state(0, rt.tau_q_applied))
+                self._publish_ground_truth(self._publish_state(0, rt.tau_q_applied), 0)
             return True
         if not instant.control:
             self._clock_pub.publish(clock_msg(nanoseconds_to_stamp(instant.t_ns)))
         else:
             stamp = self._publish_state(instant.t_ns, rt.tau_q_applied)
             self._thrusters_pub.publish(thrusters_to_msg(rt.thrust, self._thruster_names, stamp))
-            self._publish_ground_truth(stamp)
+            self._publish_ground_truth(stamp, round(instant.t_ns / self._dt_ns))
             if instant.last:
                 self._ended_signal.trigger()
                 return False

@@ -87,6 +87,13 @@ PARAMETERS: Final = {
         "rad/s",
         read_only=True,
     ),
+    "ground_truth_every": integer(
+        "publish the ground truth (plant/ee_pose, plant/disturbance) every N control steps "
+        "(1: every step, the article's runs; N > 1: a lighter step for campaigns; 0: never, no "
+        "publishers): the control loop does not read it, the analysis then takes the EE pose "
+        "from the recorded state (msg_defs.topics.OPTIONAL)",
+        read_only=True,
+    ),
     "exit_on_finish": flag(
         "exit with code 0 once the end of the run is reported on /diagnostics ('finished')"
     ),

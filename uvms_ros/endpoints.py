@@ -10,7 +10,7 @@ single-threaded executor, that is, several times per control step.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Final
 
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
@@ -19,6 +19,15 @@ from rclpy.qos import HistoryPolicy, QoSProfile
 from rclpy.subscription import Subscription
 
 from msg_defs.topics import Topic
+from uvms_model.config_reader import integer
+
+INTERNALS_EVERY: Final = integer(
+    "publish the node's internals every N control steps (1: every step, the article's runs; "
+    "N > 1: a lighter step for campaigns; 0: never, no publisher): no node of the control loop "
+    "reads them (msg_defs.topics.OPTIONAL)",
+    read_only=True,
+)
+"""The ``internals_every`` parameter of the planner and the controller."""
 
 
 def publisher(node: Node, topic: Topic) -> Publisher:
@@ -29,6 +38,11 @@ def publisher(node: Node, topic: Topic) -> Publisher:
         topic.publisher_qos,
         event_callbacks=PublisherEventCallbacks(use_default_callbacks=False),
     )
+
+
+def optional_publisher(node: Node, topic: Topic, every: int) -> Publisher | None:
+    """A publisher of an OPTIONAL topic published every ``every`` control steps; None for 0."""
+    return publisher(node, topic) if every > 0 else None
 
 
 def subscription(

@@ -13,6 +13,7 @@ uvms_controller:
     thrust_curve: t200_16v.yaml  # pwm: thrust-vs-PWM table in config/description/ or a path (read-only)
     joint_effort_array: false  # also controller/joint_effort_array (Float64MultiArray, ros2_control) (read-only)
     input_timeout_s: 0.25      # lockstep: wall time without a complete state + reference set -> STALE [s]
+    internals_every: 1         # controller/internals every N control steps; 0: none (read-only)
     # Real time (mode: realtime): latest-value inputs, own timer, delay compensation.
     step_trigger: timer              # timer | odometry | joint_states (read-only)
     odometry_timeout_s: 0.2          # odometry older than this -> failsafe [s]

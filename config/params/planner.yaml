@@ -45,6 +45,7 @@ uvms_planner:
     mode: lockstep             # lockstep | realtime (read-only)
     auto_arm: true             # true: the path starts at the first state; false: no references until ~/arm (read-only)
     input_timeout_s: 1.0       # lockstep: wall time without a state before /diagnostics reports STALE [s]
+    internals_every: 1         # planner/internals every N control steps; 0: none (read-only)
     # Real time (mode: realtime): latest-value inputs, own timer, delay compensation.
     step_trigger: timer              # timer | odometry | joint_states (read-only)
     odometry_timeout_s: 0.2          # odometry older than this: no reference (STALE) [s]

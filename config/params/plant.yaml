@@ -21,5 +21,6 @@ uvms_plant:
     max_linear_speed_m_s: 20.0      # body linear speed |nu_1..3| [m/s]
     max_angular_speed_rad_s: 20.0   # body angular speed |nu_4..6| [rad/s]
     max_joint_rate_rad_s: 50.0      # fastest joint |q_dot_i| [rad/s]
+    ground_truth_every: 1      # plant/ee_pose, plant/disturbance every N steps; 0: none (read-only)
     exit_on_finish: true       # exit (code 0) once the end of the run is reported on /diagnostics
     diagnostics_period_s: 1.0  # /diagnostics period (read-only)

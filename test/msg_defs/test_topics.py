@@ -180,3 +180,22 @@ def test_hardware_commands_are_unstamped_arrays_outside_the_recorded_registry():
     for topic in topics.HARDWARE_COMMANDS.values():
         assert type_name(topic) == "std_msgs/msg/Float64MultiArray"
         assert topic.name not in TOPICS and topic.frame_id is None
+
+
+def test_the_optional_topics_are_those_no_node_of_the_control_loop_reads():
+    assert topics.OPTIONAL == {
+        "plant/ee_pose",
+        "plant/disturbance",
+        "planner/internals",
+        "controller/internals",
+    }
+    assert not topics.OPTIONAL & topics.BRIDGE_TOPICS and topics.OPTIONAL <= set(TOPICS)
+
+
+@pytest.mark.parametrize(
+    ("every", "published", "last_of_10"),
+    [(1, list(range(11)), 10), (4, [0, 4, 8], 8), (5, [0, 5, 10], 10), (0, [], None)],
+)
+def test_a_decimated_topic_is_published_every_n_steps_from_step_0(every, published, last_of_10):
+    assert [k for k in range(11) if topics.published_at(k, every)] == published
+    assert topics.last_published_step(10, every) == last_of_10

@@ -13,6 +13,7 @@ import pytest
 from rclpy.parameter import Parameter
 
 from msg_defs.convert import ee_pose_from_msg, tau_from_messages
+from msg_defs.topics import OPTIONAL, last_published_step
 from uvms_controller.node import ControllerNode
 from uvms_model.scenario import load_scenario, scenario_path
 from uvms_planner.node import PlannerNode
@@ -36,30 +37,40 @@ def values(status: Any) -> dict[str, str]:
     return diag.status_values(status)
 
 
-def run_lockstep(ros: Any, duration_s: float) -> tuple[PlantNode, Any]:
-    """Run the three nodes for ``duration_s`` of simulated time; return the plant and the
-    listener once the last step's messages have arrived."""
-    listener = ros.listen(*RECORDED)
+def run_lockstep(
+    ros: Any, duration_s: float, every: int = 1, topics: tuple[str, ...] = RECORDED
+) -> tuple[PlantNode, Any]:
+    """Run the three nodes for ``duration_s`` of simulated time (the optional topics every
+    ``every`` steps); return the plant and the listener of ``topics`` once the last step's
+    messages have arrived."""
+    listener = ros.listen(*topics)
     plant = ros.add(
         PlantNode(
             context=ros.context,
             parameter_overrides=[
                 Parameter("duration_s", value=duration_s),
                 Parameter("exit_on_finish", value=False),
+                Parameter("ground_truth_every", value=every),
             ],
         )
     )
-    ros.add(PlannerNode(context=ros.context))
+    internals = Parameter("internals_every", value=every)
+    ros.add(PlannerNode(context=ros.context, parameter_overrides=[internals]))
     ros.add(
         ControllerNode(
-            context=ros.context, parameter_overrides=[Parameter("auto_arm", value=True)]
+            context=ros.context,
+            parameter_overrides=[Parameter("auto_arm", value=True), internals],
         )
     )
     ros.spin_until(plant.done.done, timeout=60.0, what="the end of the run")
-    last = round(duration_s * RATE_HZ) * DT_NS
+    steps = round(duration_s * RATE_HZ)
+    last: dict[str, int | None] = {}  # the stamp of each topic's last message (None: none)
+    for name in (t for t in topics if t != "/clock"):  # a Clock has no header
+        k = last_published_step(steps, every if name in OPTIONAL else 1)
+        last[name] = None if k is None else k * DT_NS
     ros.spin_until(
         lambda: (
-            last in listener.by_stamp("plant/ee_pose")
+            all(stamp is None or stamp in listener.by_stamp(n) for n, stamp in last.items())
             and listener.has_status("uvms_plant", diag.run_finished)
         ),
         timeout=10.0,
@@ -121,6 +132,32 @@ def test_lockstep_runs_publish_identical_messages(ros: Any) -> None:
         )
         assert np.array_equal(tau_first, tau_second)
     assert first.by_stamp("odometry") == second.by_stamp("odometry")
+
+
+@pytest.mark.slow
+def test_a_lighter_step_leaves_the_control_loop_as_it_is(ros: Any) -> None:
+    """The optional topics every 4 steps or never (ground_truth_every, internals_every): the
+    same state and commands as with every step; the optional topics at steps 0, 4, 8, ... only,
+    equal to the full run's there; with 0 no node publishes them at all."""
+    loop = ("odometry", "joint_states", "planner/ee_reference", "controller/wrench")
+    optional = ("plant/ee_pose", "plant/disturbance", "planner/internals", "controller/internals")
+    runs = {}
+    for every in (1, 4, 0):
+        plant, runs[every] = run_lockstep(ros, 0.3, every, (*loop, *optional))
+        if every == 0:
+            for name in optional:
+                assert plant.count_publishers(name) == 0, name
+        ros.restart()
+    full = runs[1]
+    for every, run in runs.items():
+        for name in loop:
+            assert run.by_stamp(name) == full.by_stamp(name), (every, name)
+        for name in optional:
+            expected = {
+                k: m for k, m in full.by_stamp(name).items() if every and k % (4 * DT_NS) == 0
+            }
+            assert run.by_stamp(name) == (full.by_stamp(name) if every == 1 else expected)
+    assert sorted(runs[4].by_stamp("controller/internals")) == [k * DT_NS for k in range(0, 31, 4)]
 
 
 def test_plant_without_answers_counts_missed_steps_and_gives_the_run_up(ros: Any) -> None:

@@ -57,6 +57,12 @@ def scenario(folder: Path, body: str, name: str = "bad") -> Path:
         (("--min-answered", "1.5"), ("--min-answered 1.5", "fraction in [0, 1]")),
         (("--max-failsafe", "-1"), ("--max-failsafe -1.0", "time >= 0 s")),
         (("--max-failsafe", "nan"), ("--max-failsafe nan", "time >= 0 s")),
+        (("--ground-truth-every", "-1"), ("--ground-truth-every -1", "0 (never) or N >= 1")),
+        (("--internals-every", "-2"), ("--internals-every -2", "0 (never) or N >= 1")),
+        (
+            ("--ground-truth-every", "0", "--mode", "realtime"),
+            ("--ground-truth-every 0", "lockstep only", "plant/ee_pose"),
+        ),
     ],
 )
 def test_meaningless_numbers_are_refused(tmp_path, option, words):
