@@ -16,6 +16,14 @@ case runs in ``<out>/<case>/``:
   ``wall_time_s`` (the scenario's duration over it: the stepping, without the start-up),
   ``mode``, ``domain_id``.
 
+A lighter step (RunSpec.ground_truth_every, internals_every; `uvms run --ground-truth-every N
+--internals-every N`, for campaigns): the plant's ground truth and the planner's and controller's
+internals (msg_defs.topics.OPTIONAL) every N control steps, or never (0: no publishers, and the
+recorder does not subscribe to them); the defaults, 1, are the article's runs. The start-up waits
+only for what is published (a decimated topic has step 0), and after the plant's exit the runner
+waits for each topic's own last step (msg_defs.topics.last_published_step). The metrics take the
+EE pose of a step without ``plant/ee_pose`` from the recorded state (uvms_analysis.run_record).
+
 The modules of the runner: uvms_bringup.domains (the run's private ROS domain, DomainLease, and
 the nodes' environment, graph_environment), uvms_bringup.processes (a node process: start, stop,
 exit description), uvms_bringup.guard (no node outlives its runner), uvms_bringup.monitor (the
