@@ -441,3 +441,27 @@ def test_a_clean_reference_bag_reports_nothing_against_the_contract():
     _, extras = read_run(Path(__file__).parents[2] / "bags" / "proposed_c1")
     assert extras["contract"] == {"messages": {}, "publishers": {}, "nodes": {}}
     assert contract_warnings(extras["contract"]) == []
+
+
+def test_an_ee_pose_from_a_noisy_measured_state_is_warned_about(tmp_path, scenario, run):
+    """A lighter step without plant/ee_pose on a scenario with sensor noise: the EE pose comes
+    from the measured state, and a warning says it is not the true one; without noise, none."""
+    folder = tmp_path / "scenarios"
+    folder.mkdir()
+    shutil.copy(scenario_path("paper_arc"), folder / "paper_arc.yaml")
+    noisy_file = folder / "noisy.yaml"
+    noisy_file.write_text(
+        "extends: paper_arc\nname: noisy\ndisturbances:\n  sensor_noise:\n"
+        "    joint_position_rad: 0.005\n"
+    )
+    noisy = load_scenario(noisy_file)
+    warned = {}
+    for name, stored, plant_topics in (
+        ("noisy", noisy, False),
+        ("noisy_truth", noisy, True),
+        ("exact", scenario, False),
+    ):
+        _, extras = read_run(write_bag(tmp_path / name, stored, run, plant_topics=plant_topics))
+        warned[name] = [w for w in extras["warnings"] if "sensor noise" in w]
+    assert len(warned["noisy"]) == 1 and not warned["noisy_truth"] and not warned["exact"]
+    assert f"no plant/ee_pose at {STEPS} of {STEPS} steps" in warned["noisy"][0]
