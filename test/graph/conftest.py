@@ -176,6 +176,19 @@ class Probe:
         self._thread.join(5.0)
 
 
+def finish_runs(runs: dict[str, subprocess.Popen[str]], timeout: float = 300.0) -> dict[str, str]:
+    """Wait for the background runs of start_run (each stopped if the wait fails), check that
+    each exited 0; {name: its stderr}."""
+    try:
+        results = {name: run.communicate(timeout=timeout) for name, run in runs.items()}
+    finally:
+        for run in runs.values():
+            stop_process(run)
+    for name, run in runs.items():
+        assert run.returncode == 0, results[name][1]
+    return {name: result[1] for name, result in results.items()}
+
+
 def topic_bytes(bag: Path, exclude: tuple[str, ...] = ()) -> list[tuple[str, int, bytes]]:
     """(topic, timestamp, serialized bytes) of every message, in a canonical order."""
     with Reader(bag) as reader:
@@ -200,6 +213,7 @@ class GraphTools:
     domain_of = staticmethod(domain_of)
     stop_process = staticmethod(stop_process)
     topic_bytes = staticmethod(topic_bytes)
+    finish_runs = staticmethod(finish_runs)
     Probe = Probe
 
 

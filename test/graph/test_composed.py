@@ -35,13 +35,7 @@ def test_composed_run_records_the_same_bag_and_metrics_as_the_multi_process_run(
         runs[name] = graph_tools.start_run(
             "--scenario", str(scenario), "--case", CASE, "--out", str(tmp_path / name), *extra
         )
-    try:
-        results = {name: run.communicate(timeout=300) for name, run in runs.items()}
-    finally:
-        for run in runs.values():
-            graph_tools.stop_process(run)
-    for name, run in runs.items():
-        assert run.returncode == 0, results[name][1]
+    graph_tools.finish_runs(runs)
     assert (tmp_path / "composed" / CASE / "logs" / "composed.log").is_file()
     assert (tmp_path / "events" / CASE / "logs" / "composed.log").is_file()
     assert not (tmp_path / "composed" / CASE / "logs" / "plant.log").exists()

@@ -40,14 +40,8 @@ def test_a_lighter_step_records_the_same_control_loop_and_metrics(tmp_path, grap
         )
         for name, extra in options.items()
     }
-    try:
-        results = {name: run.communicate(timeout=300) for name, run in runs.items()}
-    finally:
-        for run in runs.values():
-            graph_tools.stop_process(run)
-    for name, run in runs.items():
-        assert run.returncode == 0, results[name][1]
-        assert "warning" not in results[name][1], results[name][1]
+    for stderr in graph_tools.finish_runs(runs).values():
+        assert "warning" not in stderr, stderr
 
     bags = {}
     for name in runs:
