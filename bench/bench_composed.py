@@ -1,11 +1,12 @@
-"""Wall time of one lockstep run six ways, in one session: library loop, composed, multi-process,
-each graph with every step's messages and with a lighter step.
+"""Wall time of one lockstep run eight ways, in one session: library loop, composed,
+multi-process, on either executor, with every step's messages and with a lighter step.
 
 paper_arc, proposed_c1 (30 s simulated by default): uvms_bringup.closed_loop.run_case (the
 one-process library loop, no ROS), `uvms run --composed` (the four nodes in one process on one
 executor: rclpy's SingleThreadedExecutor, then its experimental EventsExecutor through
-uvms_bringup.composed.EXECUTOR_VARIABLE) and `uvms run` (four processes, the reference); then the
-multi-process and the EventsExecutor rows again with the lighter step of campaigns
+uvms_ros.spin.EXECUTOR_VARIABLE) and `uvms run` (four processes, the reference; then with the
+EventsExecutor in each node process); then the multi-process rows and the composed
+EventsExecutor row again with the lighter step of campaigns
 (`--ground-truth-every 0 --internals-every 0`: 9 topics a step instead of 13, msg_defs.topics
 .OPTIONAL). The graph figures are the stepping's wall time from `uvms run`'s metrics (without the
 start-up) and the real-time factor (simulated over that wall time); each is printed as a ratio
@@ -26,9 +27,9 @@ from pathlib import Path
 from timing import bench_arc
 
 from uvms_bringup.closed_loop import run_case
-from uvms_bringup.composed import EXECUTOR_VARIABLE
 from uvms_bringup.runner import RunSpec, run_one
 from uvms_model.scenario import load_scenario
+from uvms_ros.spin import EXECUTOR_VARIABLE
 
 CASE = "proposed_c1"
 LIGHTER = {"ground_truth_every": 0, "internals_every": 0}
@@ -37,7 +38,9 @@ ROWS = (
     ("composed (one process)", True, "single", {}),
     ("composed, EventsExecutor", True, "events", {}),
     ("multi-process", False, "single", {}),
+    ("multi-process, EventsExecutor", False, "events", {}),
     ("multi-process, lighter step", False, "single", LIGHTER),
+    ("multi-process, Events, lighter", False, "events", LIGHTER),
     ("composed, Events, lighter", True, "events", LIGHTER),
 )
 
@@ -58,7 +61,7 @@ def main() -> None:
         run_case(load_scenario(scenario_file), CASE)
         library = time.perf_counter() - t0
         rtf = args.duration / library
-        print(f"  library loop (run_case)      {library:7.2f} s   1.00x   RTF {rtf:5.2f}")
+        print(f"  library loop (run_case)        {library:7.2f} s   1.00x   RTF {rtf:5.2f}")
         for index, (label, composed, executor, lighter) in enumerate(ROWS):
             spec = RunSpec(
                 scenario_file,
@@ -69,14 +72,14 @@ def main() -> None:
                 composed=composed,
                 **lighter,
             )
-            os.environ[EXECUTOR_VARIABLE] = executor  # read by the composed process
+            os.environ[EXECUTOR_VARIABLE] = executor  # read by the node or composed processes
             outcome = run_one(spec)
             if outcome.metrics is None:
-                print(f"  {label:28s} failed: {outcome.error}")
+                print(f"  {label:30s} failed: {outcome.error}")
                 continue
             wall = outcome.metrics["wall_time_s"]
             rtf = outcome.metrics["real_time_factor"]
-            print(f"  {label:28s} {wall:7.2f} s   {wall / library:4.2f}x   RTF {rtf:5.2f}")
+            print(f"  {label:30s} {wall:7.2f} s   {wall / library:4.2f}x   RTF {rtf:5.2f}")
         print(f"  {load()} after")
 
 

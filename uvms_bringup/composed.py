@@ -16,15 +16,15 @@ runner waits for, comes only once the clock runs).
 End: the plant's ``done`` (exit_on_finish) or SIGINT/SIGTERM; then the recorder drains its queues
 and closes the bag, as its own main() does. Exit code: the plant's.
 
-The executor is rclpy's SingleThreadedExecutor; ``UVMS_COMPOSED_EXECUTOR=events`` in the
-environment (an evaluation knob of bench/bench_composed.py, not an option of ``uvms run``) takes
+The executor is rclpy's SingleThreadedExecutor; ``UVMS_EXECUTOR=events`` in the environment
+(uvms_ros.spin.EXECUTOR_VARIABLE, which the node processes of the multi-process graph read too:
+an evaluation knob of bench/bench_composed.py, not an option of ``uvms run``) takes
 rclpy.experimental.EventsExecutor instead, the C++ events executor of the Jazzy wheels.
 """
 
 from __future__ import annotations
 
 import json
-import os
 import signal
 import sys
 import threading
@@ -32,11 +32,11 @@ import time
 from pathlib import Path
 from typing import Any
 
+from uvms_ros.parameters import ParameterError
+from uvms_ros.spin import executor_choice
+
 RELEASE_SIGNAL = signal.SIGUSR1
 """The runner's signal to add the controller to the executor (start stepping)."""
-EXECUTOR_VARIABLE = "UVMS_COMPOSED_EXECUTOR"
-"""``single`` (default: SingleThreadedExecutor) or ``events`` (rclpy's EventsExecutor)."""
-EXECUTORS = ("single", "events")
 
 
 def main(args: list[str] | None = None) -> None:
@@ -56,12 +56,10 @@ def main(args: list[str] | None = None) -> None:
         print("usage: python -m uvms_bringup.composed <overrides.json>", file=sys.stderr)
         sys.exit(2)
     overrides: dict[str, dict[str, Any]] = json.loads(Path(argv[0]).read_text())
-    choice = os.environ.get(EXECUTOR_VARIABLE) or EXECUTORS[0]
-    if choice not in EXECUTORS:
-        print(
-            f"{EXECUTOR_VARIABLE}={choice}: expected one of {', '.join(EXECUTORS)}",
-            file=sys.stderr,
-        )
+    try:
+        choice = executor_choice()
+    except ParameterError as error:
+        print(error, file=sys.stderr)
         sys.exit(2)
     stop, release = threading.Event(), threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):

@@ -9,9 +9,10 @@ the node's parameters and exits 0 without starting ROS.
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any, Protocol
+from typing import Any, Final, Protocol
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -23,6 +24,36 @@ from uvms_model.config_reader import Rule
 from .parameters import CONFIG_ERROR_EXIT_CODE, ParameterError, help_text
 from .process import shut_down_on_sigint
 from .security import refuse_security_request
+
+EXECUTOR_VARIABLE: Final = "UVMS_EXECUTOR"
+"""The environment variable of the executor of the node processes and of the composed process:
+``single`` (the default, rclpy's SingleThreadedExecutor) or ``events`` (rclpy's experimental
+EventsExecutor); an evaluation knob of the bench scripts, not an option of ``uvms run``."""
+EXECUTORS: Final = ("single", "events")
+# How long one spin of the EventsExecutor may wait before the loop looks at the stop again [s].
+_EVENTS_SPIN_S: Final = 0.1
+
+
+def executor_choice(environ: Mapping[str, str] = os.environ) -> str:
+    """The executor EXECUTOR_VARIABLE names (default ``single``); ParameterError otherwise."""
+    choice = environ.get(EXECUTOR_VARIABLE) or EXECUTORS[0]
+    if choice not in EXECUTORS:
+        expected = ", ".join(EXECUTORS)
+        raise ParameterError("", f"{EXECUTOR_VARIABLE}={choice}: expected one of {expected}")
+    return choice
+
+
+def _spin_events(node: Any, finishing: bool) -> None:
+    """Spin ``node`` on an EventsExecutor until rclpy shuts down (SIGINT/SIGTERM) or, for a
+    finishing node, its ``done``. Spun once at a time: its spin() and
+    spin_until_future_complete() neither returned on the shutdown of SIGTERM nor ran a node's
+    steady-clock timers in a trial (rclpy 7, Jazzy wheels)."""
+    from rclpy.experimental import EventsExecutor
+
+    executor = EventsExecutor()
+    executor.add_node(node)
+    while rclpy.ok() and not (finishing and node.done.done()):
+        executor.spin_once(timeout_sec=_EVENTS_SPIN_S)
 
 
 class FinishingNode(Protocol):
@@ -54,13 +85,16 @@ def run_node(
     exit_code = 0
     try:
         node = factory()
-        if getattr(node, "exit_on_finish", False):
+        finishing = getattr(node, "exit_on_finish", False)
+        if executor_choice() == "events":
+            _spin_events(node, finishing)
+        elif finishing:
             rclpy.spin_until_future_complete(node, node.done)
-            if node.done.done():
-                node.flush()
-                exit_code = node.done.result()
         else:
             rclpy.spin(node)
+        if finishing and node.done.done():
+            node.flush()
+            exit_code = node.done.result()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ParameterError as error:

@@ -4,7 +4,8 @@ A 2 s lockstep run of each, at the same time on their own domains: the same metr
 wall-clock ones) and the same messages in the bag read back (every topic but /diagnostics, whose
 reports come on a wall-clock timer); the order of arrival within a step may differ, the set of
 (topic, stamp, serialized bytes) may not. The composed run twice: on the default executor and on
-rclpy's EventsExecutor (UVMS_COMPOSED_EXECUTOR=events, bench/bench_composed.py's evaluation).
+rclpy's EventsExecutor (UVMS_EXECUTOR=events, bench/bench_composed.py's evaluation); the
+multi-process run on each too (the node processes read UVMS_EXECUTOR as well).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import json
 
 import pytest
 
-from uvms_bringup.composed import EXECUTOR_VARIABLE
+from uvms_ros.spin import EXECUTOR_VARIABLE
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -30,6 +31,7 @@ def test_composed_run_records_the_same_bag_and_metrics_as_the_multi_process_run(
         ("multi", (), "single"),
         ("composed", ("--composed",), "single"),
         ("events", ("--composed",), "events"),
+        ("multi_events", (), "events"),
     ):
         monkeypatch.setenv(EXECUTOR_VARIABLE, executor)  # start_run copies the environment
         runs[name] = graph_tools.start_run(
@@ -48,12 +50,14 @@ def test_composed_run_records_the_same_bag_and_metrics_as_the_multi_process_run(
             values.pop(key, None)
     assert metrics["composed"] == metrics["multi"]
     assert metrics["events"] == metrics["multi"]
+    assert metrics["multi_events"] == metrics["multi"]
     assert metrics["multi"]["steps"] == 201
 
-    multi, composed, events = (
+    multi, composed, events, multi_events = (
         sorted(graph_tools.topic_bytes(tmp_path / name / CASE / "bag", exclude=("/diagnostics",)))
-        for name in ("multi", "composed", "events")
+        for name in ("multi", "composed", "events", "multi_events")
     )
     assert len(multi) > 13 * 201
     assert composed == multi
     assert events == multi
+    assert multi_events == multi
