@@ -45,9 +45,10 @@ def executor_choice(environ: Mapping[str, str] = os.environ) -> str:
 
 def _spin_events(node: Any, finishing: bool) -> None:
     """Spin ``node`` on an EventsExecutor until rclpy shuts down (SIGINT/SIGTERM) or, for a
-    finishing node, its ``done``. Spun once at a time: its spin() and
-    spin_until_future_complete() neither returned on the shutdown of SIGTERM nor ran a node's
-    steady-clock timers in a trial (rclpy 7, Jazzy wheels)."""
+    finishing node, its ``done``. Spun once at a time, as uvms_bringup.composed does: with its
+    spin() and spin_until_future_complete() (rclpy 7, Jazzy wheels) a trial run timed out
+    waiting for the controller's periodic /diagnostics report, and the nodes did not stop on
+    SIGINT or SIGTERM (not diagnosed further)."""
     from rclpy.experimental import EventsExecutor
 
     executor = EventsExecutor()
