@@ -16,6 +16,14 @@ case runs in ``<out>/<case>/``:
   ``wall_time_s`` (the scenario's duration over it: the stepping, without the start-up),
   ``mode``, ``domain_id``.
 
+A lighter step (RunSpec.ground_truth_every, internals_every; `uvms run --ground-truth-every N
+--internals-every N`, for campaigns): the plant's ground truth and the planner's and controller's
+internals (msg_defs.topics.OPTIONAL) every N control steps, or never (0: no publishers, and the
+recorder does not subscribe to them); the defaults, 1, are the article's runs. The start-up waits
+only for what is published (a decimated topic has step 0), and after the plant's exit the runner
+waits for each topic's own last step (msg_defs.topics.last_published_step). The metrics take the
+EE pose of a step without ``plant/ee_pose`` from the recorded state (uvms_analysis.run_record).
+
 The modules of the runner: uvms_bringup.domains (the run's private ROS domain, DomainLease, and
 the nodes' environment, graph_environment), uvms_bringup.processes (a node process: start, stop,
 exit description), uvms_bringup.guard (no node outlives its runner), uvms_bringup.monitor (the
@@ -112,15 +120,20 @@ from msg_defs.topics import (
     DISTURBANCE,
     EE_POSE,
     EE_REFERENCE,
+    GROUND_TRUTH,
+    INTERNALS,
     JOINT_EFFORT_COMMAND,
     JOINT_REFERENCE,
     JOINT_STATES,
     ODOMETRY,
+    OPTIONAL,
     PLANNER_INTERNALS,
     THRUSTERS,
+    TOPICS,
     VEHICLE_REFERENCE,
     WRENCH_COMMAND,
     Topic,
+    last_published_step,
 )
 from uvms_analysis.bag import BagError
 from uvms_analysis.compare import side_by_side
@@ -207,6 +220,16 @@ class RunSpec:
     """More ``-p`` parameters by role (``{"recorder": {"receive_times": "..."}}``)."""
     realtime_limits: RealtimeLimits = field(default_factory=RealtimeLimits)
     """Real time: the least answered fraction and the most failsafe time of a run that passes."""
+    ground_truth_every: int = 1
+    """The plant's ground truth every N control steps (0: none; msg_defs.topics.OPTIONAL)."""
+    internals_every: int = 1
+    """The planner's and the controller's internals every N control steps (0: none)."""
+
+    def every(self, topic: Topic) -> int:
+        """Every how many control steps ``topic`` is published (1 but for OPTIONAL ones)."""
+        if topic in GROUND_TRUTH:
+            return self.ground_truth_every
+        return self.internals_every if topic in INTERNALS else 1
 
     @property
     def run_dir(self) -> Path:
@@ -249,6 +272,17 @@ def node_overrides(spec: RunSpec) -> dict[str, dict[str, Any]]:
     }
     if spec.mode == "realtime" and not spec.composed:  # its clock waits for the recorder
         overrides["plant"]["start_on_signal"] = True
+    # A lighter step (msg_defs.topics.OPTIONAL): only what differs from the nodes' defaults, and
+    # the recorder does not subscribe to a topic that has no publisher.
+    if spec.ground_truth_every != 1:
+        overrides["plant"]["ground_truth_every"] = spec.ground_truth_every
+    if spec.internals_every != 1:
+        for role in ("planner", "controller"):
+            overrides[role]["internals_every"] = spec.internals_every
+    if any(spec.every(TOPICS[name]) == 0 for name in OPTIONAL):
+        overrides["recorder"]["topics"] = [
+            name for name, topic in TOPICS.items() if spec.every(topic) != 0
+        ]
     for role, extra in spec.extra_parameters.items():
         overrides[role].update(extra)
     return overrides
@@ -668,12 +702,20 @@ class _Run:
             return
         period_ns = round(load_scenario(self.spec.scenario_path).control_period_s * 1e9)
         last_ns = int(steps) * period_ns
-        topics = self.recorded(sum(PUBLISHES.values(), ()))
+        # {topic: the stamp of its last message}: a decimated topic's last step may be earlier.
+        expected = {
+            topic: step * period_ns
+            for topic in self.recorded(sum(PUBLISHES.values(), ()))
+            if (step := last_published_step(int(steps), self.spec.every(topic))) is not None
+        }
         try:
             self.wait_until(
                 lambda: (
                     self.monitor is not None
-                    and self.monitor.recorder_reports("last_stamp", topics, last_ns)
+                    and all(
+                        self.monitor.recorder_reports("last_stamp", (topic,), stamp)
+                        for topic, stamp in expected.items()
+                    )
                 ),
                 f"waiting for the recorder to report the last step (t = {last_ns / 1e9:.3f} s)",
                 LAST_STEP_TIMEOUT_S if self._ending is None else INTERRUPTED_LAST_STEP_TIMEOUT_S,
@@ -868,11 +910,14 @@ def run_cases(
     stream: IO[str] = sys.stderr,
     composed: bool = False,
     realtime_limits: RealtimeLimits | None = None,
+    ground_truth_every: int = 1,
+    internals_every: int = 1,
 ) -> int:
     """``uvms run``: the cases one after the other (``jobs`` at a time); the exit code.
 
     composed: each case's four nodes in one process (RunSpec.composed). realtime_limits: what a
-    real-time run must meet (RunSpec.realtime_limits; None: the defaults).
+    real-time run must meet (RunSpec.realtime_limits; None: the defaults). ground_truth_every,
+    internals_every: a lighter step (RunSpec's).
 
     With more than one case, ``<out>/comparison.json`` puts their metrics side by side.
     """
@@ -883,7 +928,20 @@ def run_cases(
     out = out.resolve()
     limits = realtime_limits or RealtimeLimits()
     specs = [
-        RunSpec(path, name, duration, case, out, mode, timeout_s, composed, {}, limits)
+        RunSpec(
+            path,
+            name,
+            duration,
+            case,
+            out,
+            mode,
+            timeout_s,
+            composed,
+            {},
+            limits,
+            ground_truth_every,
+            internals_every,
+        )
         for case in cases
     ]
     stop = StopRequests()

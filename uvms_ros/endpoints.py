@@ -20,6 +20,15 @@ from rclpy.qos import HistoryPolicy, QoSProfile
 from rclpy.subscription import Subscription
 
 from msg_defs.topics import Topic
+from uvms_model.config_reader import integer
+
+INTERNALS_EVERY: Final = integer(
+    "publish the node's internals every N control steps (1: every step, the article's runs; "
+    "N > 1: a lighter step for campaigns; 0: never, no publisher): no node of the control loop "
+    "reads them (msg_defs.topics.OPTIONAL)",
+    read_only=True,
+)
+"""The ``internals_every`` parameter of the planner and the controller."""
 
 MATCH_WATCH_PERIOD_S: Final = 0.05  # report_once_matched's check [s of wall time]
 
@@ -32,6 +41,11 @@ def publisher(node: Node, topic: Topic) -> Publisher:
         topic.publisher_qos,
         event_callbacks=PublisherEventCallbacks(use_default_callbacks=False),
     )
+
+
+def optional_publisher(node: Node, topic: Topic, every: int) -> Publisher | None:
+    """A publisher of an OPTIONAL topic published every ``every`` control steps; None for 0."""
+    return publisher(node, topic) if every > 0 else None
 
 
 def subscription(
