@@ -58,8 +58,7 @@ uvms_ros.process): the graph's check sees the plant's writers matched, not the r
 readers (DDS matches the two ends separately; one run's recorder heard the plant 2.9 s into its
 clock), so the runner sends it once the recorder reports it heard every plant topic and planner
 and controller their inputs matched (uvms_bringup.runner), and fails the run if that does not
-come. The wall time of the
-"finished" line counts from the clock's start.
+come. The wall time of the "finished" line counts from the clock's start.
 
 A lighter step (campaigns, msg_defs.topics.OPTIONAL): ``ground_truth_every`` N > 1 publishes the
 ground truth (``plant/ee_pose``, ``plant/disturbance``) at steps 0, N, 2N, ... only, 0 never (no
