@@ -3,7 +3,7 @@
 What ``ros2 service call /uvms_controller/arm std_srvs/srv/SetBool "{data: true}"`` does, for a
 machine with this project's venv and no ROS 2 command-line tools (ros2cli is not on PyPI). On the
 ROS domain and DDS settings of the environment (ROS_DOMAIN_ID, a tether profile from
-``python -m uvms_bringup.isolation tether``), like any node of the run: the service is found
+``uvms tether``), like any node of the run: the service is found
 through discovery, so the node may run on the other computer.
 """
 

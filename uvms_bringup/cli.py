@@ -18,6 +18,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from uvms_bringup import isolation
 from uvms_bringup.arm import NODES
 
 USAGE_EXIT_CODE = 2  # as argparse
@@ -292,6 +293,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--namespace", default="", help="the nodes' ROS namespace, if they were started in one"
     )
 
+    tether = commands.add_parser(
+        "tether",
+        help="write the DDS profile of one computer of a tether (two computers)",
+        description=isolation.TETHER_HELP,
+    )
+    isolation.add_tether_arguments(tether)
+
     bench = commands.add_parser(
         "bench",
         help="run every bench/bench_*.py script of the source checkout and print its output",
@@ -512,9 +520,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if refusal is not None:
             print(f"uvms {args.command}: {refusal}", file=sys.stderr)
             return SECURITY_EXIT_CODE
+    if args.command == "tether":
+        return isolation.write_tether(args.interface, args.peer, args.out)
     if args.command == "run":
-        from uvms_bringup import isolation
-
         os.environ[isolation.NETWORK_VARIABLE] = args.network  # read by graph_environment
         return run_graph(args)
     if args.command == "arm":

@@ -18,7 +18,7 @@ A tether (planner topside, controller beside the vehicle's drivers): :func:`teth
 ``config/dds/tether.xml.in`` for one interface and the other computer's addresses (UDPv4 on lo
 and that interface only, unicast discovery to those peers, no multicast, no shared memory), and
 :func:`apply_tether` sets the environment that loads it (the ``external`` network with that
-profile). ``python -m uvms_bringup.isolation tether --interface IF --peer ADDRESS --out FILE``
+profile). ``uvms tether --interface IF --peer ADDRESS --out FILE``
 writes the file and prints the shell lines, for nodes started by hand on each computer.
 
 Every process that creates a ROS context must have this environment before its first rclpy.init:
@@ -128,17 +128,16 @@ def apply_tether(env: MutableMapping[str, str], profile: Path) -> None:
     apply(env, EXTERNAL)  # keeps the user's profile; ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m uvms_bringup.isolation tether ...``: write a tether profile, print its env."""
-    parser = argparse.ArgumentParser(
-        prog="python -m uvms_bringup.isolation",
-        description="DDS settings of the nodes on a tether (two computers): write the Fast DDS "
-        "profile of one computer's side and print the shell lines that load it (eval them, or "
-        "put them in the nodes' environment). Run it on each computer with its own interface "
-        "and the other computer's address. Both sides also need the same ROS_DOMAIN_ID.",
-    )
-    commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    tether = commands.add_parser("tether", help="the profile of one side of a tether")
+TETHER_HELP: Final = (
+    "DDS settings of the nodes on a tether (two computers): write the Fast DDS profile of one "
+    "computer's side and print the shell lines that load it (eval them, or put them in the "
+    "nodes' environment). Run it on each computer with its own interface and the other "
+    "computer's address. Both sides also need the same ROS_DOMAIN_ID."
+)
+
+
+def add_tether_arguments(tether: argparse.ArgumentParser) -> None:
+    """The options of ``uvms tether`` (uvms_bringup.cli)."""
     tether.add_argument("--interface", required=True, help="this computer's tether interface")
     tether.add_argument(
         "--peer",
@@ -148,20 +147,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="the other computer's IPv4 address on the tether (repeatable)",
     )
     tether.add_argument("--out", required=True, type=Path, help="the profile file to write")
-    args = parser.parse_args(argv)
+
+
+def write_tether(interface: str, peers: Sequence[str], out: Path) -> int:
+    """``uvms tether``: write the profile to ``out``, print the environment lines; 0, or 2 with
+    one line on stderr (a bad interface or peer, a file that cannot be written)."""
     try:
-        text = tether_profile(args.interface, args.peer)
-        args.out.write_text(text)
+        out.write_text(tether_profile(interface, peers))
     except (NetworkError, OSError) as error:
-        print(f"python -m uvms_bringup.isolation tether: {error}", file=sys.stderr)
+        print(f"uvms tether: {error}", file=sys.stderr)
         return 2
     env: dict[str, str] = {}
-    apply_tether(env, args.out.resolve())
+    apply_tether(env, out.resolve())
     print(f"unset {' '.join(LEAKED_VARIABLES)}")
     for name in (PROFILES_VARIABLE, DISCOVERY_RANGE_VARIABLE, NETWORK_VARIABLE):
         print(f"export {name}={env[name]}")
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

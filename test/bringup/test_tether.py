@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 import xml.etree.ElementTree as ET
 
 import pytest
 
-from uvms_bringup import isolation
+from uvms_bringup import cli, isolation
 
 NS = "{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}"
 
@@ -37,31 +35,21 @@ def test_a_bad_interface_or_peer_is_refused_with_the_reason(interface, peers, me
         isolation.tether_profile(interface, peers)
 
 
-def test_the_command_writes_the_profile_and_prints_the_environment(tmp_path):
+def test_uvms_tether_writes_the_profile_and_prints_the_environment(tmp_path, capsys):
     out = tmp_path / "tether.xml"
-    command = [sys.executable, "-m", "uvms_bringup.isolation", "tether"]
-    result = subprocess.run(
-        [*command, "--interface", "eth1", "--peer", "192.168.2.2", "--out", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        check=True,
-    )
+    code = cli.main(["tether", "--interface", "eth1", "--peer", "192.168.2.2", "--out", str(out)])
+    assert code == 0
     assert out.read_text() == isolation.tether_profile("eth1", ["192.168.2.2"])
-    assert result.stdout.splitlines() == [
+    assert capsys.readouterr().out.splitlines() == [
         "unset ROS_LOCALHOST_ONLY ROS_STATIC_PEERS",
         f"export FASTRTPS_DEFAULT_PROFILES_FILE={out.resolve()}",
         "export ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET",
         "export UVMS_NETWORK=external",
     ]
-    bad = subprocess.run(
-        [*command, "--interface", "eth1", "--peer", "nope", "--out", str(tmp_path / "x.xml")],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        check=False,
-    )
-    assert bad.returncode == 2 and bad.stdout == ""
-    assert bad.stderr.strip().splitlines() == [
-        "python -m uvms_bringup.isolation tether: tether peer 'nope': expected an IPv4 address"
+    bad = tmp_path / "x.xml"
+    code = cli.main(["tether", "--interface", "eth1", "--peer", "nope", "--out", str(bad)])
+    captured = capsys.readouterr()
+    assert code == 2 and captured.out == "" and not bad.exists()
+    assert captured.err.strip().splitlines() == [
+        "uvms tether: tether peer 'nope': expected an IPv4 address"
     ]
