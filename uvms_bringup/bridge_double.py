@@ -43,6 +43,15 @@ Faults for tests: ``--odometry-gap START DURATION`` publishes no odometry sample
 sample at or after T). ``--duration-s`` ends the run (exit 0); SIGINT ends it too. At exit one
 summary line goes to stdout (ticks, overruns, messages published).
 
+Start-up: DDS matches a new participant's writers with the readers already there, each end on
+its own, sometimes only at a periodic discovery announcement: against this double, planner,
+controller and recorder each first heard it 0 to 3.0 s after it started publishing (twelve
+runs, NED and ENU alike), and what it published before was lost for them. ``--start-on-signal``
+(uvms_bringup.double_rig) holds it, publishing nothing, until START_SIGNAL (SIGUSR1,
+uvms_ros.process: sent once the readers report the double's topics matched) and until each of
+its publishers has matched every subscription the graph lists for its topic (the writer's end);
+its time 0 is then.
+
 Messages cross the wire only through :func:`to_wire` and the ``*_from_wire`` functions (frames,
 units, field layout). ``--frame-convention enu`` speaks REP-103 as mavros does: odometry of the
 FLU body in an ENU world (``--world-frame``, ``--body-frame``, default odom and base_link), the
@@ -100,6 +109,7 @@ from uvms_model.thrust_curve import (
 NODE_NAME: Final = "uvms_bridge_double"
 NS: Final = 1_000_000_000
 THRUSTER_INPUTS: Final = ("none", "force", "pwm")
+PUBLISHED: Final = (ODOMETRY, JOINT_STATES, EE_POSE)  # the double's topics
 
 
 @dataclass(frozen=True)
@@ -187,6 +197,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add("--start-yaw-deg", type=float, help="the vehicle's start heading [deg] (NED yaw)")
     add("--frame-convention", choices=CONVENTIONS, default="ned", help="frames on the wire")
+    add(
+        "--start-on-signal",
+        action="store_true",
+        help="publish nothing until SIGUSR1 and every subscription matched (module docstring)",
+    )
     add("--world-frame", help="odometry frame_id (default: map_ned for ned, odom for enu)")
     add("--body-frame", help="body frame (default: base_link_fsd for ned, base_link for enu)")
     return parser
@@ -350,9 +365,7 @@ class BridgeDouble:
         self.rng = np.random.default_rng(options.seed)
         self.frames = wire_frames_of(options)
         self.node = Node(NODE_NAME)
-        self.publishers = {
-            topic.name: publisher(self.node, topic) for topic in (ODOMETRY, JOINT_STATES, EE_POSE)
-        }
+        self.publishers = {topic.name: publisher(self.node, topic) for topic in PUBLISHED}
         self._latest: dict[str, Any] = {}
         self._lock = threading.Lock()
         self._commands: deque[tuple[int, np.ndarray]] = deque()
@@ -402,6 +415,16 @@ class BridgeDouble:
             while self._commands and self._commands[0][0] <= ready_ns:
                 current = self._commands.popleft()[1]
         return current
+
+    def unmatched(self) -> str | None:
+        """The first of the double's topics whose publisher has not matched every subscription
+        the graph lists (or has none listed), as one line; None: all matched."""
+        for name, pub in self.publishers.items():
+            listed = self.node.count_subscribers(name)
+            matched = pub.get_subscription_count()
+            if listed == 0 or matched < listed:
+                return f"{name}: {matched} of {listed} subscriptions matched"
+        return None
 
     def run(self) -> None:
         """The integrator loop on absolute deadlines (its own thread); sets ``stop`` at the end."""
@@ -499,7 +522,7 @@ def main(args: list[str] | None = None) -> int:
     from rclpy.utilities import remove_ros_args
 
     from uvms_model.scenario import ScenarioError
-    from uvms_ros.process import shut_down_on_sigint
+    from uvms_ros.process import START_SIGNAL, on_request, shut_down_on_sigint
     from uvms_ros.scheduling import apply_scheduling
 
     argv = sys.argv if args is None else [sys.argv[0], *args]
@@ -509,6 +532,7 @@ def main(args: list[str] | None = None) -> int:
         print(f"{NODE_NAME}: {reason}", file=sys.stderr)
         return 2
     shut_down_on_sigint()
+    start = on_request(START_SIGNAL) if options.start_on_signal else None
     rclpy.init(args=argv)
     double: BridgeDouble | None = None
     try:
@@ -518,12 +542,15 @@ def main(args: list[str] | None = None) -> int:
         for refusal in apply_scheduling(options.realtime_priority, ()):  # the thread inherits it
             print(f"{NODE_NAME}: {refusal}", file=sys.stderr)
         thread = threading.Thread(target=double.run, name="double", daemon=True)
-        thread.start()
         with contextlib.suppress(ExternalShutdownException):
+            while start is not None and not (start.is_set() and double.unmatched() is None):
+                executor.spin_once(timeout_sec=0.01)  # held (--start-on-signal)
+            thread.start()
             while not double.stop.is_set() and rclpy.ok():
                 executor.spin_once(timeout_sec=0.05)
         double.stop.set()
-        thread.join(timeout=2.0)
+        if thread.ident is not None:  # not while held
+            thread.join(timeout=2.0)
     except ThrustCurveError as error:
         print(f"{NODE_NAME}: --thrust-curve {options.thrust_curve}: {error}", file=sys.stderr)
         return 2

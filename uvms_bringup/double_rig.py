@@ -3,8 +3,11 @@
 :func:`run_against_double` starts, on a private ROS domain (runner.DomainLease), the recorder
 (with a receive_times file), the planner and the controller (mode realtime, use_sim_time false,
 the case's method and controller), waits until the recorder hears the planner and the controller,
-then starts the bridge double (python -m uvms_bringup.bridge_double with the given options and
-``--duration-s``), optionally with CPU-bound background processes, waits for the double to end,
+then starts the bridge double (python -m uvms_bringup.bridge_double with the given options,
+``--duration-s`` and ``--start-on-signal``), releases it with START_SIGNAL once the recorder
+reports its topics matched and planner and controller their inputs (``input_publishers``: what
+it published before would be lost for them; they heard an unheld double 0 to 3.0 s late),
+optionally with CPU-bound background processes, waits for the double to end,
 stops the nodes with SIGINT (SIGTERM, SIGKILL after a grace period) and returns the metrics of
 uvms_analysis.realtime computed from the bag, with the controller's last /diagnostics values.
 
@@ -24,12 +27,21 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Final
 
+from uvms_bringup.bridge_double import PUBLISHED
 from uvms_bringup.closed_loop import CASES
 from uvms_bringup.domains import DomainLease, graph_environment
 from uvms_bringup.monitor import GraphMonitor
 from uvms_bringup.processes import NODE_NAMES, NodeProcess, node_command
-from uvms_bringup.runner import PUBLISHES, STARTUP_TIMEOUT_S, RunError, resolve_scenario
+from uvms_bringup.runner import (
+    PUBLISHES,
+    STARTUP_TIMEOUT_S,
+    RunError,
+    _reported_at_least,
+    resolve_scenario,
+)
 from uvms_model.paths import config_dir, ros_parameters
+from uvms_ros import diagnostics as diag
+from uvms_ros.process import START_SIGNAL
 
 BACKGROUND_LOAD: Final = (sys.executable, "-c", "while True: pass")
 EXTRA_WALL_S: Final = 60.0  # wall time beyond the double's duration before giving up [s]
@@ -148,10 +160,17 @@ def run_against_double(spec: RigSpec) -> RigResult:
                 str(scenario),
                 "--duration-s",
                 str(spec.duration_s),
+                "--start-on-signal",
                 *spec.double_options,
             ]
             with _background(spec.background), double_log.open("wb") as log:
                 double = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
+                _wait(
+                    lambda: _double_heard(monitor, double, double_log),
+                    processes,
+                    "the recorder, planner and controller to hear the double",
+                )
+                double.send_signal(START_SIGNAL)
                 try:
                     double.wait(timeout=spec.duration_s + EXTRA_WALL_S)
                 except subprocess.TimeoutExpired:
@@ -184,6 +203,18 @@ def run_against_double(spec: RigSpec) -> RigResult:
         metrics=realtime_metrics(messages.by_topic, rate, receive_times=receive),
         controller_status=dict(status[3]) if status is not None else {},
         double_output=double_log.read_text(errors="replace"),
+    )
+
+
+def _double_heard(monitor: GraphMonitor, double: subprocess.Popen[bytes], log: Path) -> bool:
+    """Whether the recorder reports the double's topics matched and planner and controller
+    every input (the readers' end; the double waits for its writers' end itself); RunError if
+    the double has ended."""
+    if double.poll() is not None:
+        raise RunError(f"the bridge double exited with {double.returncode}: {log}")
+    return monitor.recorder_reports("matched", PUBLISHED) and all(
+        _reported_at_least(monitor, NODE_NAMES[role], diag.INPUT_PUBLISHERS, 1)
+        for role in ("planner", "controller")
     )
 
 

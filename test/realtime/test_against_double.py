@@ -137,8 +137,10 @@ def test_the_loop_closes_with_the_double_speaking_rep_103_enu_flu(tmp_path):
     t_cmd, wrench = _series(by_topic, "controller/wrench", _wrench)
     controlled = np.any(wrench != 0.0, axis=1)
     first = t_cmd[controlled][0]
-    # measured once: NED 0.04 s, ENU 2.2 s after the first odometry (not understood; load?)
-    assert first - t_odom[0] < 3.0, "no control within 3 s of the first odometry"
+    # Measured 0.03-0.05 s, NED as ENU. Before the rig held the double until the graph heard
+    # it, recorder, planner and controller each heard it 0-3.0 s late (DDS discovery, NED as
+    # ENU): the delay measured here ranged from -0.4 to 3.0 s (bridge_double, "Start-up").
+    assert first - t_odom[0] < 0.5, "no control within 0.5 s of the first odometry"
     late = (t_cmd > first) & (t_cmd < t_odom[-1])  # not the failsafe after the double's end
     assert late.sum() > 300 and controlled[late].mean() > 0.98
     # The same rig in NED, measured once beside it (load ~4 on 2 cores): EE RMS 0.37 m, max
