@@ -126,6 +126,10 @@ def test_the_loop_closes_with_the_double_speaking_rep_103_enu_flu(tmp_path):
     print(metrics, result.controller_status, result.double_output)
     by_topic = read_messages(result.bag).by_topic
     odometry = [m for _, m in by_topic["odometry"]]
+    # held until heard, the double's odometry is in the bag from its start (measured: all of
+    # it, 5 runs; unheld, the recorder lost 1 to 150 of 249 messages, up to 3.0 s)
+    published = int(result.double_output.split("published odometry ")[1].split(",")[0])
+    assert published - len(odometry) <= 5, "the recorder did not hear the double from its start"
     assert {(m.header.frame_id, m.child_frame_id) for m in odometry} == {("odom", "base_link")}
     assert odometry[0].pose.pose.position.z > 0.0 or odometry[0].pose.pose.position.z < 0.0
     wrenches = [m for _, m in by_topic["controller/wrench"]]
