@@ -36,7 +36,6 @@ from uvms_bringup.runner import (
     PUBLISHES,
     STARTUP_TIMEOUT_S,
     RunError,
-    _reported_at_least,
     resolve_scenario,
 )
 from uvms_model.paths import config_dir, ros_parameters
@@ -213,7 +212,7 @@ def _double_heard(monitor: GraphMonitor, double: subprocess.Popen[bytes], log: P
     if double.poll() is not None:
         raise RunError(f"the bridge double exited with {double.returncode}: {log}")
     return monitor.recorder_reports("matched", PUBLISHED) and all(
-        _reported_at_least(monitor, NODE_NAMES[role], diag.INPUT_PUBLISHERS, 1)
+        monitor.reports_at_least(NODE_NAMES[role], diag.INPUT_PUBLISHERS, 1)
         for role in ("planner", "controller")
     )
 

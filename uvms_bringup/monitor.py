@@ -103,6 +103,14 @@ class GraphMonitor:
         with self._lock:
             return self.statuses.get(name)
 
+    def reports_at_least(self, node: str, key: str, value: int) -> bool:
+        """Whether ``node``'s last /diagnostics report has the integer ``key`` >= ``value``."""
+        status = self.status(node)
+        if status is None:
+            return False
+        reported = status[3].get(key)
+        return reported is not None and reported.isdigit() and int(reported) >= value
+
     def recorder_reports(self, what: str, topics: Sequence[Topic], at_least: int = 1) -> bool:
         """Whether the recorder reports ``what`` >= ``at_least`` for each of ``topics``
         (``matched``: matched publishers, ``received``: messages, ``last_stamp``: the newest

@@ -550,7 +550,7 @@ class _Run:
         # The writer's side too: DDS matches each end on its own, and a command sent before the
         # controller's publishers know the recorder is lost for the bag (seen: 3 steps of 301).
         self.wait_until(
-            lambda: _reported_at_least(monitor, NODE_NAMES["controller"], diag.COMMAND_READERS, 1),
+            lambda: monitor.reports_at_least(NODE_NAMES["controller"], diag.COMMAND_READERS, 1),
             "waiting for the controller's publishers to match the recorder",
             STARTUP_TIMEOUT_S,
         )
@@ -599,7 +599,7 @@ class _Run:
             role
             for role in ("planner", "controller")
             if self.spec.mode == "realtime"
-            and not _reported_at_least(monitor, NODE_NAMES[role], diag.INPUT_PUBLISHERS, 1)
+            and not monitor.reports_at_least(NODE_NAMES[role], diag.INPUT_PUBLISHERS, 1)
         ]
         unmatched = monitor.recorder_lacks("matched", self.recorded(PUBLISHES["plant"]))
         unreceived = monitor.recorder_lacks("received", received)
@@ -608,7 +608,7 @@ class _Run:
             for what, topics in (("not matched", unmatched), ("nothing received on", unreceived))
             if topics
         ]
-        readers = _reported_at_least(monitor, NODE_NAMES["plant"], diag.THRUSTER_READERS, 1)
+        readers = monitor.reports_at_least(NODE_NAMES["plant"], diag.THRUSTER_READERS, 1)
         if self.recorded((THRUSTERS,)) and not readers:
             missing.append(f"the plant reports no reader of {THRUSTERS.name}")
         if deaf:
@@ -999,12 +999,3 @@ def _reported(outcome: RunOutcome, progress: Progress, stream: IO[str]) -> RunOu
 
 def _fmt(value: Any) -> str:
     return f"{value:.2f}" if isinstance(value, int | float) else "?"
-
-
-def _reported_at_least(monitor: GraphMonitor, node: str, key: str, value: int) -> bool:
-    """Whether ``node``'s last /diagnostics report has the integer ``key`` >= ``value``."""
-    status = monitor.status(node)
-    if status is None:
-        return False
-    reported = status[3].get(key)
-    return reported is not None and reported.isdigit() and int(reported) >= value

@@ -101,6 +101,7 @@ class FakeMonitor:
 
     recorder_reports = runner.GraphMonitor.recorder_reports
     recorder_lacks = runner.GraphMonitor.recorder_lacks
+    reports_at_least = runner.GraphMonitor.reports_at_least
 
     def read_parameters(self, node_name: str) -> FakeRead:
         return FakeRead()
