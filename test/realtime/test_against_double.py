@@ -67,7 +67,11 @@ def test_the_loop_closes_with_separate_stamps_and_delayed_odometry(tmp_path):
 
 def test_failsafe_within_two_periods_of_the_state_stopping_and_recovery(tmp_path):
     gap_start, gap = 6.0, 1.5
-    result = _run(tmp_path, 12.0, "--odometry-gap", str(gap_start), str(gap))
+    # on the delay-aware gains: on the defaults the loop through this delay is a limit cycle
+    # with the wrench at its limits (the test above), and a lost loop is not what is tested here
+    result = _run(
+        tmp_path, 12.0, "--odometry-gap", str(gap_start), str(gap), **delay_aware_c1_gains()
+    )
     by_topic = read_messages(result.bag).by_topic
     t_odom, _ = _series(by_topic, "odometry", lambda m: 0)
     steps = np.diff(t_odom)
@@ -90,7 +94,9 @@ def test_failsafe_within_two_periods_of_the_state_stopping_and_recovery(tmp_path
 
 
 def test_a_nan_state_is_rejected_and_nothing_non_finite_comes_back(tmp_path):
-    result = _run(tmp_path, 8.0, "--nan-odometry-at", "4.0")
+    # the delay-aware gains, as above (on the defaults a clean-clone suite saw the loop lost,
+    # the wrench at its limits, and failsafe periods 0.5-2.5 s after the NaN)
+    result = _run(tmp_path, 8.0, "--nan-odometry-at", "4.0", **delay_aware_c1_gains())
     by_topic = read_messages(result.bag).by_topic
     _, x = _series(by_topic, "odometry", lambda m: m.pose.pose.position.x)
     assert np.isnan(x).sum() == 1, "the double's NaN odometry is not in the bag"
