@@ -30,8 +30,10 @@ the step whose state was published last becomes the final one (LockstepStepper.e
 commands are awaited and actuated, ``plant/thrusters`` is published at its stamp, and the run
 finishes the same way, "finished" after the steps actually run, ``run_steps`` on /diagnostics
 then equal to ``steps`` (a bag missing none of them counts no incomplete step,
-uvms_analysis.run_record). The signal is checked every 50 ms of wall time; in real time it is
-not handled.
+uvms_analysis.run_record). In real time the next control instant becomes the final one
+(RealtimeStepper.end_here: the period under way integrated to its end, its state, thrust and
+ground truth published) and the run finishes there as at the end of its duration. The signal
+is checked every 50 ms of wall time, in both modes on the executor thread.
 
 Real time (``mode: realtime``, uvms_plant.realtime): a thread of its own ticks every plant step
 on absolute wall-clock deadlines (uvms_plant.pacing; ``realtime_priority`` > 0 asks for
@@ -204,8 +206,8 @@ class PlantNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p["diagnostics_period_s"], self._health.report_period, clock=steady)
 
+        self._end_requested = on_request(END_SIGNAL)  # before step 0: the runner may send it
         if self._lockstep:
-            self._end_requested = on_request(END_SIGNAL)  # before step 0: the runner may send it
             self._stepper = LockstepStepper(self._sim, self._dt, steps_total, p, limits)
             self._run(self._stepper.start())
             self.create_timer(_WATCH_PERIOD_S, self._watch_lockstep, clock=steady)
@@ -237,6 +239,7 @@ class PlantNode(Node):
             self._pacing_error: str | None = None
             self._ended_signal = self.create_guard_condition(self._end_realtime)
             self._stale_signal = self.create_guard_condition(self._report_stale)
+            self.create_timer(_WATCH_PERIOD_S, self._watch_end, clock=steady)
             sys.setswitchinterval(_SWITCH_INTERVAL_S)
             self._stop_pacing = threading.Event()
             self._pacing = threading.Thread(
@@ -387,6 +390,16 @@ class PlantNode(Node):
             self.get_logger().warning(f"{reason}: failsafe (zero wrench, zero joint torque)")
         else:
             self._health.set_condition(diag.Level.OK, "running")
+
+    def _watch_end(self) -> None:
+        """Executor thread: END_SIGNAL ends the run at the next control instant."""
+        if self._end_requested.is_set() and not self._finished:
+            self._end_requested.clear()
+            self._realtime.end_here()
+            self.get_logger().info(
+                f"end requested ({END_SIGNAL.name}) at t = {self._realtime.now_ns / _NS:.3f} s: "
+                "the run ends at its next control instant"
+            )
 
     def _graph_lacks(self) -> str | None:
         """What the graph lacks before the clock may start (uvms_plant.realtime.graph_hears)."""

@@ -5,7 +5,9 @@ t_i = i h on the plant's clock, the simulated time it publishes on /clock (in re
 the wall clock, less the ticks skipped after overruns); the planner and controller run on that
 clock (use_sim_time) and stamp their outputs with it. Every dt / h ticks is a control instant
 t_k: the node publishes the state, the thrust and the ground truth of t_k first (so the state's
-wall-clock instant stays on the deadline), and at t_N >= the run's duration the run ends there.
+wall-clock instant stays on the deadline), and at t_N >= the run's duration the run ends there
+(:meth:`RealtimeStepper.end_here`, the runner's stop request, makes the next control instant
+that end: the run's time so far, within one control period, ``steps_total`` the steps run).
 Then :meth:`RealtimeStepper.integrate` advances one plant step with the latest command pair
 (zero-order hold: a command that arrives mid-step acts from the next plant step on), or with the
 failsafe (zero wrench, zero joint torque) while the pair is missing or older than
@@ -116,6 +118,7 @@ class RealtimeStepper:
         self.plant_step_ns = round(sim.plant_step_s * _NS)
         self.per_control = round(dt_s * _NS / self.plant_step_ns)
         self.steps_total = steps_total
+        self._end_requested = False  # end_here(): the next control instant ends the run
         self._limits = limits
         self._start_p = sim.state.p.copy()
         self._failsafe = np.zeros(6 + sim.description.n_joints)
@@ -145,6 +148,14 @@ class RealtimeStepper:
         self._read_limits()
         return self.commands.offer_fresh(tau, stamp_ns, self.now_ns, TOO_OLD)
 
+    def end_here(self) -> None:
+        """End the run at the next control instant (step 0's, while the clock is held): its
+        state is published and the run is over, as at the end of its duration, ``steps_total``
+        then the steps run. A period under way is integrated to its end, so the last state
+        published is the one the last command acted to. (Any thread: a flag that the next
+        tick's :meth:`instant` reads.)"""
+        self._end_requested = True
+
     def release(self) -> None:
         """Start the plant's clock (at 0: the next tick is control step 0)."""
         self.held = False
@@ -159,6 +170,8 @@ class RealtimeStepper:
         control = self.substeps % self.per_control == 0
         if control:
             self.k = self.substeps // self.per_control
+            if self._end_requested:
+                self.steps_total = min(self.steps_total, self.k)
         return Instant(self.now_ns, self.k, control, control and self.k >= self.steps_total)
 
     def integrate(self) -> Integrated:

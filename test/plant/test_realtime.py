@@ -133,6 +133,40 @@ def test_a_held_clock_stays_at_0_integrating_nothing_until_released():
     assert stepper.failsafe_ticks == 6  # no commands: the failsafe, from the clock's start on
 
 
+def _run_out(stepper: RealtimeStepper) -> list[tuple[int, int, bool]]:
+    """Tick until the run's end: (t [ms], k, last) of each control instant."""
+    seen = []
+    while True:
+        instant, _ = _tick(stepper)
+        if instant.control:
+            seen.append((instant.t_ns // MS, instant.k, instant.last))
+        if instant.last:
+            return seen
+
+
+@pytest.mark.parametrize("ticks", [4, 6], ids=["mid_period", "on_a_control_instant"])
+def test_an_end_request_makes_the_next_control_instant_the_last(ticks):
+    stepper, _ = _stepper(steps=10)
+    for _ in range(ticks):  # now 40 ms (in step 1's period) or 60 ms (step 2's instant next)
+        _tick(stepper)
+    stepper.end_here()
+    seen = _run_out(stepper)
+    assert seen == [(60, 2, True)]  # the period under way integrated to its end, then over
+    assert stepper.steps_total == 2 == stepper.k  # the steps run: the finished line's, reported
+    assert stepper.sim.t == pytest.approx(0.06)
+
+
+def test_an_end_request_while_the_clock_is_held_ends_the_run_at_step_0_once_released():
+    stepper, _ = _stepper(steps=10, held=True)
+    stepper.instant()
+    stepper.end_here()
+    assert not any(stepper.instant().last for _ in range(6))  # held: nothing ends, nothing runs
+    stepper.release()
+    assert _run_out(stepper) == [(0, 0, True)]
+    assert stepper.steps_total == 0 and stepper.sim.t == 0.0
+
+
+
 CONTROLLER = "/uvms_controller"
 PLANNER = "/uvms_planner"
 
