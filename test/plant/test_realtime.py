@@ -166,7 +166,6 @@ def test_an_end_request_while_the_clock_is_held_ends_the_run_at_step_0_once_rele
     assert stepper.steps_total == 0 and stepper.sim.t == 0.0
 
 
-
 CONTROLLER = "/uvms_controller"
 PLANNER = "/uvms_planner"
 
