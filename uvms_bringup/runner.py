@@ -13,7 +13,8 @@ case runs in ``<out>/<case>/``:
   the metrics of metrics_from_bag and ``contract``, whose problems are warnings), plus
   ``real_time_factor`` (simulated over wall time, measured on /clock from the first step to the
   end of the run),
-  ``wall_time_s`` (the scenario's duration over it: the stepping, without the start-up),
+  ``wall_time_s`` (the simulated time run, the plant's ``run_steps`` x dt, else the scenario's
+  duration, over it: the stepping, without the start-up),
   ``mode``, ``domain_id``.
 
 A lighter step (RunSpec.ground_truth_every, internals_every; `uvms run --ground-truth-every N
@@ -77,16 +78,20 @@ fails with the node's name and its last ERROR (a plant's "aborted: diverged: ...
 then its last log lines; the bag stays readable (a killed recorder's bag is rebuilt from its
 complete chunks, uvms_analysis.salvage.recover_bag).
 
-A stop request (SIGINT, SIGTERM, SIGHUP) while a lockstep run steps (processes or composed)
-ends it the same way as its end, so that the bag holds every step up to the last: the runner
-sends END_SIGNAL (SIGUSR2, uvms_ros.process) to the plant (or the composed process), which ends
-the run at its current step as if it had finished (uvms_plant.node: the step's commands awaited,
-"finished", ``run_steps`` the steps run, the acknowledgements awaited, exit 0); the runner then
-waits for the recorder's last step (INTERRUPTED_LAST_STEP_TIMEOUT_S at most, else a warning)
-and stops the others in order. The run is still "interrupted at t = ..." (exit 130), t the
-plant's last step. A second stop request (StopRequests counts them), or a plant that has not
-ended within PLANT_END_TIMEOUT_S, stops everything at once as above; so does a request during
-the start-up or in real time.
+A stop request (SIGINT, SIGTERM, SIGHUP) while a run steps (processes or composed, lockstep or
+real time) ends it the same way as its end, so that the bag holds every step up to the last: the
+runner sends END_SIGNAL (SIGUSR2, uvms_ros.process) to the plant (or the composed process),
+which ends the run at its current step as if it had finished (uvms_plant.node: in lockstep the
+step's commands awaited, in real time at its next control instant; "finished", ``run_steps`` the
+steps run, the acknowledgements awaited, exit 0); in lockstep the runner then waits for the
+recorder's last step (INTERRUPTED_LAST_STEP_TIMEOUT_S at most, else a warning), and stops the
+others in order. The run is still "interrupted at t = ..." (exit 130), t the plant's last step,
+and leaves no metrics.json, as any interrupted run (a campaign reruns it; `uvms analyse` of its
+bag gives the metrics of what ran): a stop is not judged against the real-time limits either.
+A second stop request (StopRequests counts them), or a plant that has not ended within
+PLANT_END_TIMEOUT_S, stops everything at once as above; so does a request during the start-up.
+A plant ended by END_SIGNAL from elsewhere finishes a shorter run: its metrics, the real-time
+limits included (their periods count to the controller's last report), are those of what ran.
 
 The runner's own files (logs/runner.log, parameters.yaml, metrics.json, comparison.json) on a
 full disk or a lost folder: the run fails (exit 1) with one line naming the file, after the nodes
@@ -169,7 +174,7 @@ STARTUP_TIMEOUT_S: Final = 60.0  # each start-up stage [s of wall time]
 # Lockstep, after the plant's exit: how long to wait for the recorder to report the last step of
 # every topic before stopping planner and controller anyway (a warning) [s of wall time].
 LAST_STEP_TIMEOUT_S: Final = 30.0
-# Lockstep, a stop request while stepping: how long the plant may take to end the run at its step
+# A stop request while stepping: how long the plant may take to end the run at its step
 # (END_SIGNAL), then how long to wait for the recorder's last step, before the immediate stop.
 PLANT_END_TIMEOUT_S: Final = 10.0
 INTERRUPTED_LAST_STEP_TIMEOUT_S: Final = 10.0
@@ -650,9 +655,8 @@ class _Run:
         deadline = self.started_wall + spec.timeout()
         plant = self.processes[last]
         last_progress = 0.0
-        graceful = spec.mode == "lockstep"
         while plant.alive():
-            if graceful and self._ending is None and self.stop_event.is_set():
+            if self._ending is None and self.stop_event.is_set():
                 self._ending = _requests(self.stop_event)
                 deadline = min(deadline, time.monotonic() + PLANT_END_TIMEOUT_S)
                 plant.send(END_SIGNAL)
@@ -777,7 +781,9 @@ class _Run:
         metrics["scenario"] = metrics.get("scenario") or self.spec.scenario_name
         rtf = self.monitor.real_time_factor() if self.monitor is not None else None
         metrics["real_time_factor"] = rtf
-        metrics["wall_time_s"] = self.spec.duration_s / rtf if rtf else None
+        run_steps, dt = extras["run_steps"], extras["dt"]
+        simulated = run_steps * dt if run_steps and dt else self.spec.duration_s
+        metrics["wall_time_s"] = simulated / rtf if rtf else None
         metrics["mode"] = self.spec.mode
         metrics["domain_id"] = self.domain_id
         failure = self._check_realtime(metrics, extras) if self.spec.mode == "realtime" else None

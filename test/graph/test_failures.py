@@ -1,9 +1,10 @@
 """What the graph does when something goes wrong: a stalled controller, a dead node, bad input.
 
 * real time, controller paused (SIGSTOP) mid-run: the plant reports STALE on /diagnostics and
-  applies the failsafe (every thruster force zero) until commands come again; the run still
-  ends and its bag reads back, and `uvms run` exits 1 with a one-line reason (the time on the
-  failsafe beyond --max-failsafe, uvms_bringup.realtime_limits);
+  applies the failsafe (every thruster force zero) until commands come again; the run, ended
+  there by END_SIGNAL to the plant (a shorter run, judged on what ran), still finishes and its
+  bag reads back, and `uvms run` exits 1 with a one-line reason (the time on the failsafe beyond
+  --max-failsafe, uvms_bringup.realtime_limits);
 * lockstep, recorder paused (SIGSTOP) mid-run, or from before the last step until after it: the
   bag still holds every step of every topic;
 * lockstep, planner or recorder killed mid-run: `uvms run` exits non-zero naming the node with
@@ -18,8 +19,9 @@
   CI `timeout` sends) or interrupted (SIGINT): the run stops in order, the bag closed, exit 130,
   and the domain stays leased until every node is gone; the plant ends the run at its step
   first, so the bag holds every step to its last (also with the recorder paused at the stop,
-  and composed); a second SIGTERM, or a plant that cannot end (its recorder paused for good),
-  stops everything at once.
+  and composed; in real time at the plant's next control instant, its topics complete to it);
+  a second SIGTERM, or a plant that cannot end (its recorder paused for good), stops everything
+  at once.
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ from uvms_analysis.run_record import read_run
 from uvms_analysis.salvage import readable_bag
 from uvms_bringup.domains import lock_folder
 from uvms_bringup.processes import NODES
+from uvms_ros.process import END_SIGNAL
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -112,6 +115,7 @@ def test_a_stalled_controller_makes_the_plant_apply_the_failsafe_and_report_stal
         finally:
             os.kill(controller, signal.SIGCONT)
         resumed_at = probe.sim_time
+        os.kill(graph_tools.node_pid(run_dir, "plant"), END_SIGNAL)  # seen: the run ends here
         _, stderr = run.communicate(timeout=120)
     assert run.returncode == 1, stderr
     failed = [line for line in stderr.splitlines() if "FAILED" in line]
@@ -390,6 +394,45 @@ def test_a_runner_stopped_while_its_recorder_is_starved_still_records_every_step
     assert run.returncode == 130, stderr
     assert "interrupted at t =" in stderr and "Traceback" not in stderr
     assert _every_step_recorded(run_dir / "bag")["run_steps"] >= 140
+
+
+PLANT_TOPICS = ["odometry", "joint_states", "plant/thrusters", "plant/ee_pose"]
+
+
+def test_a_realtime_run_stopped_by_a_signal_ends_at_the_plants_next_control_instant(
+    tmp_path, graph_tools
+):
+    """--mode realtime: SIGTERM to the runner ends the run at the plant's next control instant
+    (END_SIGNAL), as at the end of its duration: "finished" with the steps run, exit 130, no
+    real-time limits judged on a stop, and the bag (closed) holds every control step of the
+    plant's topics from t_0 to that last one (the plant waited for the acknowledgements)."""
+    options = ("--mode", "realtime")
+    with _graph_run(graph_tools, tmp_path, 30.0, *options) as (run, run_dir, probe):
+        graph_tools.wait_for(lambda: probe.sim_time >= 1.0, 60, "t >= 1 s")
+        run.send_signal(signal.SIGTERM)
+        _, stderr = run.communicate(timeout=120)
+    assert run.returncode == 130, stderr
+    assert "interrupted at t =" in stderr and "Traceback" not in stderr
+    assert "real time:" not in stderr and not (run_dir / "metrics.json").exists(), stderr
+    log = (run_dir / "logs" / "runner.log").read_text()
+    assert "stop requested: SIGUSR2 to the plant" in log and "did not end" not in log, log
+    assert "the plant exited with code 0" in log, log
+    plant_log = (run_dir / "logs" / "plant.log").read_text()
+    assert "end requested (SIGUSR2)" in plant_log, plant_log
+    bag = run_dir / "bag"
+    assert (bag / "metadata.yaml").is_file()
+    _, extras = read_run(bag)
+    run_steps = extras["run_steps"]
+    assert 100 <= run_steps < 3000, run_steps  # ended early, after t = 1 s
+    # The record's last step, its state, reference and commands all recorded, is the plant's
+    # last (steps left out, if any, are the start's: issue 9).
+    assert extras["stamps_ns"][-1] == run_steps * 10_000_000, extras["missing"]
+    assert f"finished: {run_steps} steps" in plant_log, plant_log
+    every_step = {k * 10_000_000 for k in range(run_steps + 1)}  # t_0 .. t_K, dt 10 ms
+    recorded = read_messages(bag, PLANT_TOPICS).by_topic
+    for topic in PLANT_TOPICS:
+        stamps = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m in recorded[topic]}
+        assert stamps == every_step, (topic, sorted(every_step ^ stamps)[:5])
 
 
 @pytest.mark.parametrize("second_request", [True, False], ids=["second_request", "plant_stuck"])

@@ -219,3 +219,37 @@ def test_a_realtime_command_older_than_the_timeout_is_never_applied(ros: Any) ->
     thrusts = [np.array(m.effort) for m in listener.messages["plant/thrusters"]]
     assert thrusts and not any(np.any(thrust) for thrust in thrusts)
     assert plant._realtime.commands.accepted == 0
+
+
+def test_a_realtime_run_ended_by_end_signal_finishes_at_its_next_control_instant(
+    ros: Any,
+) -> None:
+    """END_SIGNAL (the runner's stop) to a real-time plant: the run finishes at its next control
+    instant as at the end of its duration (exit code 0, "finished", ``run_steps`` the steps run,
+    that step's state the last published)."""
+    listener = ros.listen("odometry")
+    plant = ros.add(
+        PlantNode(
+            context=ros.context,
+            parameter_overrides=[
+                Parameter("mode", value="realtime"),
+                Parameter("duration_s", value=60.0),
+                Parameter("exit_on_finish", value=False),
+                Parameter("realtime_priority", value=0),
+                Parameter("start_when_heard", value=False),  # no controller: the failsafe
+            ],
+        )
+    )
+    ros.spin_until(lambda: len(listener.by_stamp("odometry")) >= 20, 30.0, "20 states")
+    os.kill(os.getpid(), END_SIGNAL)
+    ros.spin_until(plant.done.done, 10.0, "the end of the run")
+    assert plant.done.result() == 0
+    ros.spin_until(
+        lambda: listener.has_status("uvms_plant", diag.run_finished), 10.0, "'finished'"
+    )
+    values = diag.status_values(listener.last_status("uvms_plant"))
+    steps = int(values[diag.STEPS])
+    assert values["run_steps"] == str(steps) and 20 <= steps < 6000
+    ros.spin_until(
+        lambda: max(listener.by_stamp("odometry")) == steps * 10_000_000, 10.0, "the last state"
+    )
