@@ -3,8 +3,10 @@
 runner.log, parameters.yaml, metrics.json and comparison.json refused with ENOSPC: the run fails
 with one line naming the file and a non-zero exit, what was recorded is kept and said so, no
 half-written file is left, and a run that failed before any node started leaves no folder that
-blocks its rerun. Unit level: no node is started; the runner's ROS monitor is a stand-in, and
-where a run needs a bag, its "recorder" is a copy of a reference bag (bags/).
+blocks its rerun. And the wall time in metrics.json of a run the plant ended early (END_SIGNAL):
+that of the steps it ran, not of the duration asked for. Unit level: no node is started; the
+runner's ROS monitor is a stand-in, and where a run needs a bag, its "recorder" is a copy of a
+reference bag (bags/).
 """
 
 from __future__ import annotations
@@ -151,6 +153,19 @@ def test_metrics_json_on_a_full_disk_exits_1_with_one_line_naming_the_whole_bag(
     )
     assert not (spec.run_dir / "metrics.json").exists()  # not the half written
     assert (bag / "metadata.yaml").is_file() and (spec.run_dir / "logs" / "runner.log").is_file()
+
+
+def test_the_wall_time_of_a_run_ended_early_is_that_of_the_steps_it_ran(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """60 s asked for, the plant's run 3000 steps of 10 ms (the reference bag's run_steps), at a
+    real-time factor of 2: 15 s of wall time, not 30."""
+    monkeypatch.setattr(FakeMonitor, "real_time_factor", lambda self: 2.0)
+    recorded_run(monkeypatch, lambda run: None)
+    path = Path(scenario_path("paper_arc")).resolve()
+    outcome = run_one(RunSpec(path, "paper_arc", 60.0, CASE, tmp_path / "out"))
+    assert outcome.error is None and outcome.metrics is not None
+    assert outcome.metrics["wall_time_s"] == pytest.approx(15.0)
 
 
 def test_comparison_json_on_a_full_disk_exits_1_with_one_line(
