@@ -87,7 +87,9 @@ def _graph_run(graph_tools, tmp_path, duration_s, *options):
 def test_a_stalled_controller_makes_the_plant_apply_the_failsafe_and_report_stale(
     tmp_path, graph_tools
 ):
-    with _graph_run(graph_tools, tmp_path, 12.0, "--mode", "realtime") as (run, run_dir, probe):
+    # Longer than the waits below may take under load (a 12 s run was over before they were):
+    # the run is ended by END_SIGNAL to the plant once the stall was seen.
+    with _graph_run(graph_tools, tmp_path, 120.0, "--mode", "realtime") as (run, run_dir, probe):
         # Wait until the controller is in charge (the plant reports "running"), then 1 s more.
         running_at = graph_tools.wait_for(
             lambda: next(
@@ -122,6 +124,7 @@ def test_a_stalled_controller_makes_the_plant_apply_the_failsafe_and_report_stal
     assert len(failed) == 1 and "real time: " in failed[0], stderr
     assert "s on the failsafe (plant " in failed[0], failed[0]
     assert (run_dir / "metrics.json").is_file()
+    assert "end requested (SIGUSR2)" in (run_dir / "logs" / "plant.log").read_text()
 
     bag = run_dir / "bag"
     messages = read_messages(bag, ["plant/thrusters", "/diagnostics"])
