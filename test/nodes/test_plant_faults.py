@@ -190,20 +190,21 @@ class StaleCommands(Node):
             self._effort.publish(effort)
 
 
+def _realtime_plant(ros: Any, *overrides: Parameter) -> PlantNode:
+    """A real-time plant whose clock starts at once (no graph to hear it), ``overrides`` on top."""
+    parameters = [
+        Parameter("mode", value="realtime"),
+        Parameter("exit_on_finish", value=False),
+        Parameter("realtime_priority", value=0),
+        Parameter("start_when_heard", value=False),
+        *overrides,
+    ]
+    return ros.add(PlantNode(context=ros.context, parameter_overrides=parameters))
+
+
 def test_a_realtime_command_older_than_the_timeout_is_never_applied(ros: Any) -> None:
     listener = ros.listen("plant/thrusters")
-    plant = ros.add(
-        PlantNode(
-            context=ros.context,
-            parameter_overrides=[
-                Parameter("mode", value="realtime"),
-                Parameter("command_timeout_s", value=0.25),
-                Parameter("exit_on_finish", value=False),
-                Parameter("realtime_priority", value=0),
-                Parameter("start_when_heard", value=False),  # the source hears no /clock
-            ],
-        )
-    )
+    plant = _realtime_plant(ros, Parameter("command_timeout_s", value=0.25))
     ros.add(StaleCommands(5 * 1_000_000_000, context=ros.context))  # 5 s old on arrival
 
     def refused() -> int:
@@ -228,18 +229,7 @@ def test_a_realtime_run_ended_by_end_signal_finishes_at_its_next_control_instant
     instant as at the end of its duration (exit code 0, "finished", ``run_steps`` the steps run,
     that step's state the last published)."""
     listener = ros.listen("odometry")
-    plant = ros.add(
-        PlantNode(
-            context=ros.context,
-            parameter_overrides=[
-                Parameter("mode", value="realtime"),
-                Parameter("duration_s", value=60.0),
-                Parameter("exit_on_finish", value=False),
-                Parameter("realtime_priority", value=0),
-                Parameter("start_when_heard", value=False),  # no controller: the failsafe
-            ],
-        )
-    )
+    plant = _realtime_plant(ros, Parameter("duration_s", value=60.0))  # no commands: failsafe
     ros.spin_until(lambda: len(listener.by_stamp("odometry")) >= 20, 30.0, "20 states")
     os.kill(os.getpid(), END_SIGNAL)
     ros.spin_until(plant.done.done, 10.0, "the end of the run")
