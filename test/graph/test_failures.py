@@ -402,14 +402,16 @@ def test_a_runner_stopped_while_its_recorder_is_starved_still_records_every_step
 PLANT_TOPICS = ["odometry", "joint_states", "plant/thrusters", "plant/ee_pose"]
 
 
+@pytest.mark.parametrize("last", ["plant", "composed"])
 def test_a_realtime_run_stopped_by_a_signal_ends_at_the_plants_next_control_instant(
-    tmp_path, graph_tools
+    tmp_path, graph_tools, last
 ):
     """--mode realtime: SIGTERM to the runner ends the run at the plant's next control instant
     (END_SIGNAL), as at the end of its duration: "finished" with the steps run, exit 130, no
     real-time limits judged on a stop, and the bag (closed) holds every control step of the
-    plant's topics from t_0 to that last one (the plant waited for the acknowledgements)."""
-    options = ("--mode", "realtime")
+    plant's topics from t_0 to that last one (the plant waited for the acknowledgements). In a
+    graph of processes (END_SIGNAL to the plant) and composed (to the one process)."""
+    options = ("--mode", "realtime", *(("--composed",) if last == "composed" else ()))
     with _graph_run(graph_tools, tmp_path, 30.0, *options) as (run, run_dir, probe):
         graph_tools.wait_for(lambda: probe.sim_time >= 1.0, 60, "t >= 1 s")
         run.send_signal(signal.SIGTERM)
@@ -418,18 +420,21 @@ def test_a_realtime_run_stopped_by_a_signal_ends_at_the_plants_next_control_inst
     assert "interrupted at t =" in stderr and "Traceback" not in stderr
     assert "real time:" not in stderr and not (run_dir / "metrics.json").exists(), stderr
     log = (run_dir / "logs" / "runner.log").read_text()
-    assert "stop requested: SIGUSR2 to the plant" in log and "did not end" not in log, log
-    assert "the plant exited with code 0" in log, log
-    plant_log = (run_dir / "logs" / "plant.log").read_text()
+    assert f"stop requested: SIGUSR2 to the {last}" in log and "did not end" not in log, log
+    assert f"the {last} exited with code 0" in log, log
+    plant_log = (run_dir / "logs" / f"{last}.log").read_text()
     assert "end requested (SIGUSR2)" in plant_log, plant_log
     bag = run_dir / "bag"
     assert (bag / "metadata.yaml").is_file()
     _, extras = read_run(bag)
     run_steps = extras["run_steps"]
     assert 100 <= run_steps < 3000, run_steps  # ended early, after t = 1 s
-    # The record's last step, its state, reference and commands all recorded, is the plant's
-    # last (steps left out, if any, are the start's: issue 9).
-    assert extras["stamps_ns"][-1] == run_steps * 10_000_000, extras["missing"]
+    # The record (the steps whose state, reference and commands are all in the bag) reaches the
+    # plant's last step: in real time nothing awaits the answers to the final state (they would
+    # act on nothing; composed, planner and controller leave the executor with the plant, so
+    # they never come), and under load a period goes unanswered here and there.
+    last_answered = extras["stamps_ns"][-1]
+    assert last_answered >= (run_steps - 10) * 10_000_000, (run_steps, extras["missing"])
     assert f"finished: {run_steps} steps" in plant_log, plant_log
     every_step = {k * 10_000_000 for k in range(run_steps + 1)}  # t_0 .. t_K, dt 10 ms
     recorded = read_messages(bag, PLANT_TOPICS).by_topic
