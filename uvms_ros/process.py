@@ -7,9 +7,10 @@ Task.__del__ ... AttributeError" on stderr at exit (seen once in the SIGINT test
 With a handler that does nothing there, the shutdown alone ends the spin with
 ExternalShutdownException, which every main() catches: exit 0, nothing on stderr.
 
-END_SIGNAL (SIGUSR2) is the runner's request to a lockstep plant to end the run at its current
-step as if it had finished, START_SIGNAL (SIGUSR1) its release of a real-time plant's clock held
-at 0 (``start_on_signal``) once the recorder has heard the plant (uvms_plant.node):
+END_SIGNAL (SIGUSR2) is the runner's request to a plant to end the run at its current step (in
+real time its next control instant) as if it had finished, START_SIGNAL (SIGUSR1) its release
+of a real-time plant's clock held at 0 (``start_on_signal``) once the recorder has heard the
+plant (uvms_plant.node):
 :func:`on_request` notes either in a flag that the node reads on its executor thread (a signal
 handler runs between any two bytecodes of the main thread, so it touches nothing else).
 """
@@ -22,7 +23,8 @@ from types import FrameType
 from typing import Final
 
 END_SIGNAL: Final = signal.SIGUSR2
-"""The runner's request to a lockstep plant: finish the run at the current step."""
+"""The runner's request to a plant: finish the run at the current step (real time: the next
+control instant)."""
 START_SIGNAL: Final = signal.SIGUSR1
 """The runner's release of a real-time plant's held clock: the recorder hears the plant."""
 
