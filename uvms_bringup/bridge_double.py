@@ -41,7 +41,7 @@ tick at or after each).
 Faults for tests: ``--odometry-gap START DURATION`` publishes no odometry sampled in that window
 [s after the start]; ``--nan-odometry-at T`` publishes one odometry with a NaN position (the first
 sample at or after T). ``--duration-s`` ends the run (exit 0); SIGINT ends it too. At exit one
-summary line goes to stdout (ticks, overruns, messages published).
+summary line goes to stdout (the ROS time of t = 0, ticks, overruns, messages published).
 
 Start-up: DDS matches a new participant's writers with the readers already there, each end on
 its own, sometimes only at a periodic discovery announcement: against this double, planner,
@@ -380,6 +380,7 @@ class BridgeDouble:
             )
         self.stop = threading.Event()
         self.ticks = self.overruns = 0
+        self.started_ns: int | None = None  # the ROS time of t = 0 [ns]
         self.published = {name: 0 for name in self.publishers}
         self.error: str | None = None
 
@@ -454,7 +455,7 @@ class BridgeDouble:
         tau = np.zeros(6 + model.n)
         holding = not options.no_hold
         mono0 = time.monotonic_ns()
-        wall0 = time.time_ns()
+        wall0 = self.started_ns = time.time_ns()
         t_ns = 0
         while not self.stop.is_set() and (end_ns is None or t_ns < end_ns):
             stamp = nanoseconds_to_stamp(wall0 + t_ns)
@@ -510,7 +511,8 @@ class BridgeDouble:
     def summary(self) -> str:
         counts = ", ".join(f"{name} {count}" for name, count in self.published.items())
         return (
-            f"{NODE_NAME}: {self.ticks} ticks at {self.options.rate_hz:g} Hz, "
+            f"{NODE_NAME}: started at {self.started_ns} ns (ROS time), "
+            f"{self.ticks} ticks at {self.options.rate_hz:g} Hz, "
             f"{self.overruns} overruns; published {counts}; {self._refusals} commands refused"
         )
 

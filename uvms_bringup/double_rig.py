@@ -6,7 +6,8 @@ the case's method and controller), waits until the recorder hears the planner an
 then starts the bridge double (python -m uvms_bringup.bridge_double with the given options,
 ``--duration-s`` and ``--start-on-signal``), releases it with START_SIGNAL once the recorder
 reports its topics matched and planner and controller their inputs (``input_publishers``: what
-it published before would be lost for them; they heard an unheld double 0 to 3.0 s late),
+it published before would be lost for them; they heard an unheld double 0 to 3.0 s late;
+runner.startup_lacks, on timeout one line naming what is missing),
 optionally with CPU-bound background processes, waits for the double to end,
 stops the nodes with SIGINT (SIGTERM, SIGKILL after a grace period) and returns the metrics of
 uvms_analysis.realtime computed from the bag, with the controller's last /diagnostics values.
@@ -19,6 +20,7 @@ sets variables of its environment over the rig's (its DDS profile).
 from __future__ import annotations
 
 import contextlib
+import signal
 import subprocess
 import sys
 import time
@@ -31,15 +33,15 @@ from uvms_bringup.bridge_double import PUBLISHED
 from uvms_bringup.closed_loop import CASES
 from uvms_bringup.domains import DomainLease, graph_environment
 from uvms_bringup.monitor import GraphMonitor
-from uvms_bringup.processes import NODE_NAMES, NodeProcess, node_command
+from uvms_bringup.processes import NODE_NAMES, STOP_GRACE_S, NodeProcess, node_command
 from uvms_bringup.runner import (
     PUBLISHES,
     STARTUP_TIMEOUT_S,
     RunError,
     resolve_scenario,
+    startup_lacks,
 )
 from uvms_model.paths import config_dir, ros_parameters
-from uvms_ros import diagnostics as diag
 from uvms_ros.process import START_SIGNAL
 
 BACKGROUND_LOAD: Final = (sys.executable, "-c", "while True: pass")
@@ -165,9 +167,10 @@ def run_against_double(spec: RigSpec) -> RigResult:
             with _background(spec.background), double_log.open("wb") as log:
                 double = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
                 _wait(
-                    lambda: _double_heard(monitor, double, double_log),
+                    lambda: _double_unheard(monitor, double, double_log) is None,
                     processes,
                     "the recorder, planner and controller to hear the double",
+                    lacking=lambda: _double_unheard(monitor, double, double_log),
                 )
                 double.send_signal(START_SIGNAL)
                 try:
@@ -181,7 +184,10 @@ def run_against_double(spec: RigSpec) -> RigResult:
                     raise RunError(f"the {role} ended during the run: {processes[role].log_path}")
             status = monitor.status(NODE_NAMES["controller"])
         finally:
-            if double is not None and double.poll() is None:
+            if double is not None and double.poll() is None:  # its summary line, then kill
+                double.send_signal(signal.SIGINT)
+                with contextlib.suppress(subprocess.TimeoutExpired):
+                    double.wait(STOP_GRACE_S)
                 double.kill()
                 double.wait()
             for group in (("planner", "controller"), ("recorder",)):
@@ -205,16 +211,15 @@ def run_against_double(spec: RigSpec) -> RigResult:
     )
 
 
-def _double_heard(monitor: GraphMonitor, double: subprocess.Popen[bytes], log: Path) -> bool:
-    """Whether the recorder reports the double's topics matched and planner and controller
-    every input (the readers' end; the double waits for its writers' end itself); RunError if
-    the double has ended."""
+def _double_unheard(
+    monitor: GraphMonitor, double: subprocess.Popen[bytes], log: Path
+) -> str | None:
+    """What the recorder has not reported matched of the double's topics and which of planner
+    and controller report an input unmatched (the readers' end; the double waits for its
+    writers' end itself), one line; None: nothing. RunError if the double has ended."""
     if double.poll() is not None:
         raise RunError(f"the bridge double exited with {double.returncode}: {log}")
-    return monitor.recorder_reports("matched", PUBLISHED) and all(
-        monitor.reports_at_least(NODE_NAMES[role], diag.INPUT_PUBLISHERS, 1)
-        for role in ("planner", "controller")
-    )
+    return startup_lacks(monitor, PUBLISHED, (), ("planner", "controller"))
 
 
 def _control_rate(scenario: Path) -> float:
@@ -223,7 +228,11 @@ def _control_rate(scenario: Path) -> float:
     return load_scenario(scenario).control_rate_hz
 
 
-def _wait(condition: Any, processes: Mapping[str, NodeProcess], what: str) -> None:
+def _wait(
+    condition: Any, processes: Mapping[str, NodeProcess], what: str, lacking: Any = None
+) -> None:
+    """Poll ``condition`` until true; RunError when a node ends first, or after
+    STARTUP_TIMEOUT_S (one line, with what ``lacking()`` then names)."""
     deadline = time.monotonic() + STARTUP_TIMEOUT_S
     while not condition():
         for process in processes.values():
@@ -231,5 +240,6 @@ def _wait(condition: Any, processes: Mapping[str, NodeProcess], what: str) -> No
                 tail = "\n".join(process.tail())
                 raise RunError(f"the {process.role} ended while waiting for {what}:\n{tail}")
         if time.monotonic() > deadline:
-            raise RunError(f"timed out waiting for {what}")
+            detail = lacking() if lacking is not None else None
+            raise RunError(f"timed out waiting for {what}" + (f": {detail}" if detail else ""))
         time.sleep(0.05)

@@ -595,26 +595,19 @@ class _Run:
         answer proves its state, and the controller is paused); None: nothing."""
         monitor = self.monitor
         assert monitor is not None
-        deaf = [
-            role
-            for role in ("planner", "controller")
-            if self.spec.mode == "realtime"
-            and not monitor.reports_at_least(NODE_NAMES[role], diag.INPUT_PUBLISHERS, 1)
-        ]
-        unmatched = monitor.recorder_lacks("matched", self.recorded(PUBLISHES["plant"]))
-        unreceived = monitor.recorder_lacks("received", received)
-        missing = [
-            f"{what} {', '.join(topics)}"
-            for what, topics in (("not matched", unmatched), ("nothing received on", unreceived))
-            if topics
-        ]
         readers = monitor.reports_at_least(NODE_NAMES["plant"], diag.THRUSTER_READERS, 1)
-        if self.recorded((THRUSTERS,)) and not readers:
-            missing.append(f"the plant reports no reader of {THRUSTERS.name}")
-        if deaf:
-            verb = "report" if len(deaf) > 1 else "reports"
-            missing.append(f"the {' and the '.join(deaf)} {verb} an input without a publisher")
-        return "; ".join(missing) or None
+        no_readers = (
+            [f"the plant reports no reader of {THRUSTERS.name}"]
+            if self.recorded((THRUSTERS,)) and not readers
+            else []
+        )
+        return startup_lacks(
+            monitor,
+            self.recorded(PUBLISHES["plant"]),
+            received,
+            ("planner", "controller") if self.spec.mode == "realtime" else (),
+            no_readers,
+        )
 
     def _run_composed(self) -> None:
         """The same sequence with the four nodes in one process: in lockstep the controller is
@@ -999,3 +992,35 @@ def _reported(outcome: RunOutcome, progress: Progress, stream: IO[str]) -> RunOu
 
 def _fmt(value: Any) -> str:
     return f"{value:.2f}" if isinstance(value, int | float) else "?"
+
+
+def startup_lacks(
+    monitor: GraphMonitor,
+    matched: Sequence[Topic],
+    received: Sequence[Topic],
+    listening: Sequence[str],
+    also: Sequence[str] = (),
+) -> str | None:
+    """What a real-time start still lacks, in one line (None: nothing): the recorder's
+    matched subscriptions of ``matched`` and messages on ``received`` (a message proves the
+    writer's side too), the further conditions ``also``, and the roles of ``listening``
+    (planner, controller) that do not report ``input_publishers`` >= 1 (each of their input
+    subscriptions matched). The runner waits on it before releasing the plant's clock, the
+    double rig before starting the bridge double (uvms_bringup.double_rig)."""
+    deaf = [
+        role
+        for role in listening
+        if not monitor.reports_at_least(NODE_NAMES[role], diag.INPUT_PUBLISHERS, 1)
+    ]
+    unmatched = monitor.recorder_lacks("matched", matched)
+    unreceived = monitor.recorder_lacks("received", received)
+    missing = [
+        f"{what} {', '.join(topics)}"
+        for what, topics in (("not matched", unmatched), ("nothing received on", unreceived))
+        if topics
+    ]
+    missing += also
+    if deaf:
+        verb = "report" if len(deaf) > 1 else "reports"
+        missing.append(f"the {' and the '.join(deaf)} {verb} an input without a publisher")
+    return "; ".join(missing) or None

@@ -6,6 +6,7 @@ The double publishes odometry at 50 Hz, 20 ms after sampling, and joint_states a
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +15,7 @@ from uvms_analysis.bag import read_messages
 from uvms_bringup.double_rig import RigSpec, delay_aware_c1_gains, run_against_double
 
 CONTROL_PERIOD_S = 0.01  # paper_arc's 100 Hz
+EE_POSE_RATE_HZ = 100.0  # the double's default
 ODOMETRY_TIMEOUT_S = 0.1
 DRIVERS = (
     "--odometry-rate-hz", "50", "--odometry-delay-s", "0.02",
@@ -55,9 +57,20 @@ def test_the_loop_closes_with_separate_stamps_and_delayed_odometry(tmp_path):
     at load 8-10 (48 mm, 58 deg) and two CPU hogs lost every run (405, 470 mm). On the default
     gains (K = 140 1/s) earlier runs gave 78 and 117 mm; the library loop with the double's model
     21 mm, 45 deg (12 s): at this delay they have no phase margin left."""
-    result = _run(tmp_path, 12.0, **delay_aware_c1_gains())
+    duration = 12.0
+    result = _run(tmp_path, duration, **delay_aware_c1_gains())
     metrics = result.metrics
     print(metrics, result.controller_status, result.double_output)
+    # The bag holds the run from the double's start (the rig starts it once the recorder hears
+    # it; before, bags held 895-1199 of the 1200 true EE poses) to its end.
+    by_topic = read_messages(result.bag).by_topic
+    started = int(re.search(r"started at (\d+) ns", result.double_output).group(1)) / 1e9
+    for topic in ("odometry", "plant/ee_pose"):
+        first = min(stamp for stamp, _ in by_topic[topic]) / 1e9
+        assert 0.0 <= first - started <= 2 * CONTROL_PERIOD_S, (topic, first - started)
+    published = int(re.search(r"plant/ee_pose (\d+)", result.double_output).group(1))
+    print("EE poses recorded:", len(by_topic["plant/ee_pose"]), "of", published)
+    assert len(by_topic["plant/ee_pose"]) == published == round(duration * EE_POSE_RATE_HZ)
     assert metrics["non_finite_commands"] == 0
     assert metrics["answered_rate"] >= 0.95
     assert metrics["pairs"] > 500
@@ -252,3 +265,26 @@ def test_pwm_in_enu_from_wherever_the_vehicle_is_tracks_as_the_ned_wrench_loop(t
     # the bound catches it, by a small margin; a heavily loaded machine came close from below.
     assert pwm.metrics["ee_rms_m"] < 2.0 * ned.metrics["ee_rms_m"] + 0.15
     assert pwm.metrics["ee_max_m"] < 1.0
+
+
+def test_a_double_nobody_hears_is_never_started_and_the_rig_says_what_is_missing(
+    tmp_path, monkeypatch
+):
+    """The double's odometry remapped away from the graph: the rig does not send the start
+    (the double publishes nothing) and fails in one line naming the topic and the deaf nodes."""
+    import pytest
+
+    from uvms_bringup import double_rig
+    from uvms_bringup.runner import RunError
+
+    monkeypatch.setattr(double_rig, "STARTUP_TIMEOUT_S", 10.0)
+    with pytest.raises(RunError) as raised:
+        _run(tmp_path, 2.0, "--ros-args", "-r", "odometry:=elsewhere")
+    message = str(raised.value)
+    assert "\n" not in message
+    assert message.endswith(
+        "hear the double: not matched /odometry; the planner and the controller report an "
+        "input without a publisher"
+    ), message
+    log = (tmp_path / "run" / "logs" / "double.log").read_text()
+    assert "started at None ns" in log and "published odometry 0, joint_states 0" in log, log
